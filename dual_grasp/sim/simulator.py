@@ -1,0 +1,242 @@
+"""The MuJoCo fake hardware: two velocity-driven UR10e, F/T sensors, padded palms, the box.
+
+Conventions of the readings (docs/sim.md):
+
+- joint states: ``q`` (6,) rad and ``qd`` (6,) rad/s per side, UR joint order.
+- F/T wrench per palm, UR-driver convention (``/<side>/force_torque_sensor_broadcaster/wrench``):
+  the wrench the environment exerts on the tool, expressed in the tool (palm) frame, about the
+  tool centre point (palm contact centre E), with the static payload (palm disc + pad) compensated
+  as the UR controller does once the payload is configured. Pressing the palm onto the box gives
+  a negative z force.
+- ground truth: the box pose in F_0 and, per palm, the wrench the palm exerts on the object in
+  F_0 about the contact point (``/sim/<side>/contact_wrench``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from dual_grasp.model.scene import SIDES, Scene
+from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
+
+
+class SimulatorWarning(RuntimeError):
+    """MuJoCo raised a simulator warning (instability, contact buffer overflow, ...)."""
+
+
+@dataclass(frozen=True)
+class Readings:
+    """What the simulator measures after a step.
+
+    Attributes
+    ----------
+    t : s, simulation time.
+    q, qd : side -> (6,) joint angles (rad) and velocities (rad/s).
+    wrench : side -> (6,) F/T reading [f (N), t (N m)], UR-driver convention (see module doc).
+    object_pose : (4, 4) box pose F_b in F_0 (ground truth).
+    contact_wrench : side -> (6,) wrench the palm exerts on the box, F_0, about the contact point.
+    contact_point : side -> (3,) contact point in F_0 (NaN when out of contact).
+    """
+
+    t: float
+    q: dict[str, np.ndarray]
+    qd: dict[str, np.ndarray]
+    wrench: dict[str, np.ndarray]
+    object_pose: np.ndarray
+    contact_wrench: dict[str, np.ndarray]
+    contact_point: dict[str, np.ndarray]
+
+
+class Simulator:
+    """Steppable MuJoCo scene (2 ms per step) built from a scene and a DH table.
+
+    Parameters
+    ----------
+    scene : the scene.
+    dh : UR10e DH table (``dual_grasp.model.kinematics.UR10E_DH``).
+    box_pose : (4, 4) initial box pose; the support weld holds it there until :meth:`release_support`.
+    q_left, q_right : (6,) rad, initial joint angles (palms touching the box at zero force).
+    params : simulator settings.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        dh: object,
+        box_pose: np.ndarray,
+        q_left: np.ndarray,
+        q_right: np.ndarray,
+        params: SimParams | None = None,
+    ) -> None:
+        self.scene = scene
+        self.params = params or SimParams()
+        self.xml = build_mjcf(scene, dh, np.asarray(box_pose, float), np.asarray(q_left, float),
+                              np.asarray(q_right, float), self.params)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+        m = self.model
+        name = mujoco.mj_name2id
+        obj = mujoco.mjtObj
+        self._qadr = {s: np.array([m.jnt_qposadr[name(m, obj.mjOBJ_JOINT, f"{s}_{j}")] for j in JOINT_NAMES])
+                      for s in SIDES}
+        self._dadr = {s: np.array([m.jnt_dofadr[name(m, obj.mjOBJ_JOINT, f"{s}_{j}")] for j in JOINT_NAMES])
+                      for s in SIDES}
+        self._act = {s: np.array([name(m, obj.mjOBJ_ACTUATOR, f"{s}_{j}_vel") for j in JOINT_NAMES]) for s in SIDES}
+        self._sens = {s: (m.sensor_adr[name(m, obj.mjOBJ_SENSOR, f"{s}_ft_force")],
+                          m.sensor_adr[name(m, obj.mjOBJ_SENSOR, f"{s}_ft_torque")]) for s in SIDES}
+        self._ft_site = {s: name(m, obj.mjOBJ_SITE, f"{s}_ft_site") for s in SIDES}
+        self._contact_site = {s: name(m, obj.mjOBJ_SITE, f"{s}_contact") for s in SIDES}
+        self._pad_body = {s: name(m, obj.mjOBJ_BODY, f"{s}_pad") for s in SIDES}
+        self._ft_body = {s: name(m, obj.mjOBJ_BODY, f"{s}_ft") for s in SIDES}
+        self._box_body = name(m, obj.mjOBJ_BODY, "box")
+        self._box_geom = name(m, obj.mjOBJ_GEOM, "box")
+        self._cap_geom = {s: name(m, obj.mjOBJ_GEOM, f"{s}_pad_cap") for s in SIDES}
+        self._support = name(m, obj.mjOBJ_EQUALITY, "support")
+        # static payload below each F/T site (palm disc + pad): mass and COM in the site frame
+        self._payload = {s: float(m.body_subtreemass[self._ft_body[s]]) for s in SIDES}
+        self._f6 = np.zeros(6)
+        mujoco.mj_forward(m, self.data)
+        self._payload_com = {s: self._subtree_com_in_site(s) for s in SIDES}
+        self._ref_rel: dict[str, np.ndarray] | None = None
+
+    # ----------------------------------------------------------------- stepping
+    @property
+    def t(self) -> float:
+        """Simulation time, s."""
+        return float(self.data.time)
+
+    @property
+    def dt(self) -> float:
+        """Physics step, s."""
+        return float(self.model.opt.timestep)
+
+    def step(self, qd_left: np.ndarray, qd_right: np.ndarray) -> Readings:
+        """Apply joint-velocity commands (6,) rad/s per side for one 2 ms step and read the sensors.
+
+        Raises
+        ------
+        SimulatorWarning
+            When MuJoCo reports any warning during the step (the model left its valid regime).
+        """
+        ctrl = self.data.ctrl
+        ctrl[self._act["left"]] = qd_left
+        ctrl[self._act["right"]] = qd_right
+        mujoco.mj_step(self.model, self.data)
+        self.check_warnings()
+        return self.readings()
+
+    def check_warnings(self) -> None:
+        """Raise :class:`SimulatorWarning` if MuJoCo has counted any warning since the reset."""
+        counts = [int(w.number) for w in self.data.warning]
+        if any(counts):
+            kinds = [mujoco.mjtWarning(i).name for i, c in enumerate(counts) if c]
+            raise SimulatorWarning(f"MuJoCo warnings at t = {self.t:.3f} s: {', '.join(kinds)}")
+
+    def release_support(self) -> None:
+        """Remove the support under the box (deactivate its weld); the palms alone hold it."""
+        self.data.eq_active[self._support] = 0
+        self._ref_rel = {s: self._pad_in_box(s) for s in SIDES}
+
+    @property
+    def supported(self) -> bool:
+        """True while the support weld holds the box."""
+        return bool(self.data.eq_active[self._support])
+
+    # ----------------------------------------------------------------- readings
+    def readings(self) -> Readings:
+        """Sensor values and ground truth at the current state (see module doc for conventions)."""
+        d = self.data
+        q = {s: d.qpos[self._qadr[s]].copy() for s in SIDES}
+        qd = {s: d.qvel[self._dadr[s]].copy() for s in SIDES}
+        wrench = {s: self._ft(s) for s in SIDES}
+        cw, cp = {}, {}
+        for s in SIDES:
+            cw[s], cp[s] = self._contact(s)
+        return Readings(t=self.t, q=q, qd=qd, wrench=wrench, object_pose=self.object_pose(), contact_wrench=cw,
+                        contact_point=cp)
+
+    def object_pose(self) -> np.ndarray:
+        """(4, 4) ground-truth pose of F_b in F_0."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[self._box_body].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[self._box_body]
+        return T
+
+    def palm_pose(self, side: str) -> np.ndarray:
+        """(4, 4) pose of the rigid palm frame (F/T site, tool centre point) in F_0."""
+        i = self._ft_site[side]
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[i].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[i]
+        return T
+
+    def pad_pose(self, side: str) -> np.ndarray:
+        """(4, 4) pose of the pad's contact face (after the elastic deflection) in F_0."""
+        i = self._contact_site[side]
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[i].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[i]
+        return T
+
+    def slip(self, side: str) -> tuple[float, float]:
+        """True slip of one contact since :meth:`release_support`: (m, rad).
+
+        Motion of the pad's contact face relative to the box frame (contact-vs-box), which excludes
+        the elastic pad deflection that a palm-vs-box measure would include. (0, 0) before release.
+        """
+        if self._ref_rel is None:
+            return 0.0, 0.0
+        return _pose_distance(self._ref_rel[side], self._pad_in_box(side))
+
+    def _pad_in_box(self, side: str) -> np.ndarray:
+        return np.linalg.inv(self.object_pose()) @ self.pad_pose(side)
+
+    def _subtree_com_in_site(self, side: str) -> np.ndarray:
+        i = self._ft_site[side]
+        R = self.data.site_xmat[i].reshape(3, 3)
+        return R.T @ (self.data.subtree_com[self._ft_body[side]] - self.data.site_xpos[i])
+
+    def _ft(self, side: str) -> np.ndarray:
+        """Environment-on-tool wrench in the tool frame about the TCP, payload compensated, (6,)."""
+        fa, ta = self._sens[side]
+        sd = self.data.sensordata
+        # MuJoCo's force/torque sensors give the wrench the parent exerts on the sensor subtree.
+        f_parent = sd[fa:fa + 3]
+        t_parent = sd[ta:ta + 3]
+        R = self.data.site_xmat[self._ft_site[side]].reshape(3, 3)
+        w = self._payload[side] * (R.T @ self.model.opt.gravity)  # payload weight in the site frame
+        c = self._payload_com[side]
+        out = np.empty(6)
+        out[:3] = -f_parent - w
+        out[3:] = -t_parent - np.cross(c, w)
+        return out
+
+    def _contact(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        d = self.data
+        cap, box = self._cap_geom[side], self._box_geom
+        wrench = np.zeros(6)
+        point = np.full(3, np.nan)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if {int(c.geom1), int(c.geom2)} != {cap, box}:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, self._f6)
+            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 -> geom2), tangent 1, tangent 2
+            f = frame.T @ self._f6[:3]
+            t = frame[0] * self._f6[3]
+            sign = 1.0 if int(c.geom1) == cap else -1.0  # force on geom2 from geom1 -> palm on box
+            wrench[:3] += sign * f
+            wrench[3:] += sign * t
+            point = c.pos.copy()
+        return wrench, point
+
+
+def _pose_distance(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    """Translation (m) and rotation angle (rad) between two (4, 4) poses."""
+    dR = A[:3, :3].T @ B[:3, :3]
+    angle = float(np.arccos(np.clip(0.5 * (np.trace(dR) - 1.0), -1.0, 1.0)))
+    return float(np.linalg.norm(B[:3, 3] - A[:3, 3])), angle

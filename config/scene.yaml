@@ -1,0 +1,55 @@
+# dual_grasp scene: the box, the palms, friction, limits, cost weights and the two UR10e bases.
+# Values are DESIGN.md's "Conventions" (paper: Di Leva et al. 2024, §5). SI units throughout.
+# Loaded by dual_grasp.model.scene.load_scene(); every key is required, unknown keys are errors.
+
+box:
+  size: [0.200, 0.122, 0.230]     # m, extent along x_b, y_b (grasp axis, = width w_b), z_b
+  mass: 2.022                     # kg, m_b
+  inertia: null                   # kg m^2, 3x3 about the COM B in F_b; null = uniform-density box
+                                  #   (diag 0.01142, 0.01565, 0.00925 for the values above)
+  com_offset: [0.03, 0.0]         # m, [e_x, e_y]: COM misalignment along x_l, y_l (eq 16)
+
+contact:
+  radius: 0.05                    # m, palm contact disc radius R (eqs 14-15)
+  palm_thickness: 0.02            # m, flange (UR tool0) -> palm contact centre, along the flange z
+  R_bl:                           # 1 (rotation), F_l axes (columns) in F_b; z_l = left pushing direction = +y_b
+    - [1.0, 0.0, 0.0]
+    - [0.0, 0.0, 1.0]
+    - [0.0, -1.0, 0.0]
+
+friction:
+  mu: 0.5317                      # 1, static friction coefficient mu = tan 28 deg (inclined-plane test)
+  safety_factor: 0.9              # 1, mu* = safety_factor * mu = 0.4785 in every check
+  model: limit_surface            # "limit_surface" (coupled sliding + torsion) | "paper" (eqs 12c, 15 apart)
+
+gravity: 9.81                     # m/s^2, g; gravity is [0, 0, -g] in F_0 (z up)
+
+limits:
+  fp_min: 5.0                     # N, lower prestress bound (eq 29f)
+  fp_max: 50.0                    # N, upper prestress bound (eq 29f)
+  u_max: [5.0, 5.0]               # [s^-3, N s^-3], bounds on the jerks of s and f_p (eq 29h)
+  qd_max: [1.05, 1.05, 1.05, 1.05, 1.05, 1.05]        # rad/s, planner joint-speed limits (eq 29e, §5.2)
+  qd_hw_max: [2.094, 2.094, 3.14, 3.14, 3.14, 3.14]   # rad/s, UR10e hardware joint-speed limits
+
+weights:
+  k1: 10.0                        # s/N, weight of f_p in the cost (eq 29a)
+  k2: 0.01                        # weight of u^T u in the cost (eq 29a), units of s per (u unit)^2
+
+robots:
+  # base: pose of each arm's DH frame 0 (UR base_link, z up) in F_0 = xyz [m] + rotation [1].
+  # home_q: rad, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3 (UR order). Elbow up,
+  # wrist away from singular (|sin q5| ~ 1): the IK branch nearest home is the one used along paths.
+  left:
+    base_xyz: [0.0, -0.75, 0.0]   # m
+    rotation:                     # 1, base axes (columns) in F_0
+      - [0.0, 1.0, 0.0]
+      - [-1.0, 0.0, 0.0]
+      - [0.0, 0.0, 1.0]
+    home_q: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]     # rad
+  right:
+    base_xyz: [0.0, 0.75, 0.0]    # m
+    rotation:                     # 1, base axes (columns) in F_0
+      - [0.0, -1.0, 0.0]
+      - [1.0, 0.0, 0.0]
+      - [0.0, 0.0, 1.0]
+    home_q: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]     # rad

@@ -281,7 +281,8 @@ class Path:
         try:
             text = pathlib.Path(file).read_text(encoding="utf-8")
         except OSError as exc:
-            raise ConfigError(str(file), f"cannot read path file ({exc.strerror}); give an existing YAML file") from None
+            raise ConfigError(str(file), f"cannot read path file ({exc.strerror}); give an existing YAML file") \
+                from None
         try:
             d = yaml.safe_load(text)
         except yaml.YAMLError as exc:

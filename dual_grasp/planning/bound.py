@@ -1,0 +1,135 @@
+"""Convex jerk-free minimum-time problem: a lower bound on t_e and a warm start.
+
+Drop the jerk limit (29h) and the jerk/force weights, and write the motion law in the
+path coordinate: b(s) = ṡ², a(s) = s̈ with b' = 2a (Verscheure et al. 2009). Then every
+contact channel is affine in (b, a, f_p) (see :mod:`constraints`), each no-slip condition
+is a second-order cone, the joint limits bound b, and the time ∫ds/√b is convex. Its
+optimum is the shortest time any motion law on this path can have, with any f_p(t) within
+its bounds; with IPOPT on a convex problem the KKT point is the global optimum.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from dual_grasp.planning.constraints import FrictionCone, PathCoefficients
+from dual_grasp.planning.ocp import OcpGuess, OcpSetup
+
+
+@dataclass(frozen=True)
+class ConvexBound:
+    """Optimum of the jerk-free problem on the coefficient grid (M points).
+
+    Attributes
+    ----------
+    s : (M,) grid.
+    b : (M,) ṡ² (s⁻²).
+    a : (M-1,) s̈ on each grid segment (s⁻²).
+    f_p : (M,) squeeze (N).
+    t : (M,) time at each grid point (s); t[-1] = t_lb.
+    status : IPOPT return status.
+    wall_time_s : solve time.
+    """
+
+    s: np.ndarray
+    b: np.ndarray
+    a: np.ndarray
+    f_p: np.ndarray
+    t: np.ndarray
+    status: str
+    wall_time_s: float
+
+    @property
+    def t_lb(self) -> float:
+        """Lower bound on t_e (s)."""
+        return float(self.t[-1])
+
+
+def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> ConvexBound:
+    """Solve the jerk-free minimum-time problem (k1 = k2 = 0, variable f_p)."""
+    t0 = time.perf_counter()
+    s = coeffs.s
+    m = s.size
+    ds = np.diff(s)
+    b = ca.SX.sym("b", m)
+    c = ca.SX.sym("c", m)  # c ≤ √b: the epigraph trick that keeps the time convex
+    a = ca.SX.sym("a", m - 1)
+    fp = ca.SX.sym("fp", m)
+    a_node = ca.vertcat(a, a[-1])  # the last node sees the last segment's deceleration
+    qd_max = np.tile(setup.qd_max, 2)
+    g, lbg, ubg = [b[1:] - b[:-1] - 2 * ds * a], [np.zeros(m - 1)], [np.zeros(m - 1)]
+    g.append(c**2 - b)
+    lbg.append(np.full(m, -np.inf))
+    ubg.append(np.zeros(m))
+    ch = [coeffs.fb[:, i] * b + coeffs.fa[:, i] * a_node + coeffs.fc[:, i] + coeffs.ff[:, i] * fp for i in range(8)]
+    scale = setup.fp_max
+    for cone in cones:
+        g += [(cone.tangential_sq(ch) - cone.push(ch) ** 2) / scale**2, cone.push(ch) / scale]
+        lbg += [np.full(m, -np.inf), np.zeros(m)]
+        ubg += [np.zeros(m), np.full(m, np.inf)]
+    # Joint speeds: q'(s)² b ≤ q̇_max², linear in b.
+    g.append(ca.vec((coeffs.dq / qd_max) ** 2 * ca.repmat(b, 1, 12)))
+    lbg.append(np.full(12 * m, -np.inf))
+    ubg.append(np.ones(12 * m))
+    t_seg = 2 * ds / (c[:-1] + c[1:] + 1e-9)
+    nlp = {"x": ca.vertcat(b, c, a, fp), "f": ca.sum1(t_seg), "g": ca.vertcat(*g)}
+    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9, "ipopt.max_iter": 500}
+    solver = ca.nlpsol("bound", "ipopt", nlp, opts)
+    lbx = np.r_[np.zeros(m), np.zeros(m), np.full(m - 1, -np.inf), np.full(m, setup.fp_min)]
+    ubx = np.r_[np.full(m, np.inf), np.full(m, np.inf), np.full(m - 1, np.inf), np.full(m, setup.fp_max)]
+    for k in (0, m - 1):  # rest at both ends
+        ubx[k] = 0.0
+        ubx[m + k] = 0.0
+    x0 = np.r_[np.full(m, 0.01), np.full(m, 0.1), np.zeros(m - 1), np.full(m, setup.fp_max)]
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+    w = np.asarray(sol["x"]).ravel()
+    bb, cc, aa, ff = w[:m], w[m : 2 * m], w[2 * m : 3 * m - 1], w[3 * m - 1 :]
+    cc = np.sqrt(np.maximum(bb, 0.0))
+    t = np.r_[0.0, np.cumsum(2 * ds / np.maximum(cc[:-1] + cc[1:], 1e-12))]
+    return ConvexBound(
+        s=s, b=np.maximum(bb, 0.0), a=aa, f_p=ff, t=t, status=str(solver.stats()["return_status"]),
+        wall_time_s=time.perf_counter() - t0,
+    )
+
+
+def warm_start(bound: ConvexBound, setup: OcpSetup, slowdown: float) -> OcpGuess:
+    """OCP guess from the bound, slowed down by ``slowdown`` ≥ 1 so the jerk limit can be met.
+
+    Time-scaling t → slowdown·t keeps the path and divides ṡ by the factor, s̈ by its square;
+    the squeeze follows the bound's f_p(s) (its mean for constant mode).
+    """
+    n = setup.intervals
+    t_e = slowdown * bound.t_lb
+    tk = np.linspace(0.0, t_e, n + 1) / slowdown
+    s = np.interp(tk, bound.t, bound.s)
+    sd = np.sqrt(np.interp(s, bound.s, bound.b)) / slowdown
+    a_nodes = np.r_[bound.a, bound.a[-1]]
+    sdd = np.interp(s, bound.s, a_nodes) / slowdown**2
+    fp = np.interp(s, bound.s, bound.f_p)
+    h = t_e / n
+    u_s = np.clip(np.diff(sdd) / h, -setup.u_max[0], setup.u_max[0])
+    if setup.m == 1:
+        x = np.column_stack([s, sd, sdd])
+        u = u_s[:, None]
+    else:
+        fpd = np.gradient(fp, h)
+        fpdd = np.gradient(fpd, h)
+        u_f = np.clip(np.diff(fpdd) / h, -setup.u_max[1], setup.u_max[1])
+        x = np.column_stack([s, fp, sd, fpd, sdd, fpdd])
+        u = np.column_stack([u_s, u_f])
+    return OcpGuess(t_e=t_e, x=x, u=u, f_p=float(np.max(bound.f_p)))
+
+
+def cold_start(setup: OcpSetup, t_e: float = 5.0) -> OcpGuess:
+    """The plain initial guess: s linear in t, mid-range squeeze, zero jerk."""
+    n = setup.intervals
+    s = np.linspace(0.0, 1.0, n + 1)
+    sd = np.full(n + 1, 1.0 / t_e)
+    zero = np.zeros(n + 1)
+    fp = np.full(n + 1, 0.5 * (setup.fp_min + setup.fp_max))
+    x = np.column_stack([s, sd, zero]) if setup.m == 1 else np.column_stack([s, fp, sd, zero, zero, zero])
+    return OcpGuess(t_e=t_e, x=x, u=np.zeros((n, setup.m)), f_p=float(fp[0]))

@@ -1,0 +1,235 @@
+"""The force- and time-optimal control problem (eq 29) by multiple shooting, CasADi + IPOPT.
+
+State x = [σ, σ̇, σ̈] with σ = [s, f_p] (eqs 26-28), control u = σ⃛ (eq 27), free t_e, cost
+∫(1 + k1 f_p + k2 uᵀu) dt (eq 29a). Two choices make it fast without changing the problem:
+
+* The joint coordinates of eq 28 are not carried as states. Along a fixed path q_j(t) is a
+  function of s(t) alone — the analytic IK branch of the home posture — and eq 30b-c with
+  q(0) from that branch has exactly that solution, so q̇_j = q_j'(s)·ṡ. The joint-speed
+  limits (29e) become |q_j'(s)|·ṡ ≤ q̇_max and q(t) is recovered exactly for the plan.
+* Eq 30a is integrated in closed form (constant jerk ⇒ cubic σ), so shooting gaps are exact
+  polynomials, no Runge-Kutta.
+
+All no-slip conditions (29g) come from :mod:`dual_grasp.planning.constraints` through one
+B-spline interpolant of the coefficient table in s. Constraints are imposed at the nodes
+and at interior points of every interval, so the fine-grid re-check holds between nodes.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from dual_grasp.planning.constraints import FrictionCone, PathCoefficients
+from dual_grasp.planning.trajectory import JerkProfile
+
+
+@dataclass(frozen=True)
+class OcpSetup:
+    """Problem data of eq 29 that is not path geometry.
+
+    Attributes
+    ----------
+    mode : 'constant' (one f_p for the whole motion) or 'variable' (f_p(t)).
+    intervals : number N of shooting intervals.
+    k1, k2 : cost weights of eq 29a.
+    fp_min, fp_max : bounds of eq 29f (N).
+    u_max : (2,) jerk bounds of eq 29h [s⁻³, N s⁻³].
+    qd_max : (6,) joint-speed limits of eq 29e (rad/s), the same for both robots.
+    interior : constraint check points inside each interval (besides the nodes).
+    max_iter, tol : IPOPT settings.
+    """
+
+    mode: str
+    intervals: int
+    k1: float
+    k2: float
+    fp_min: float
+    fp_max: float
+    u_max: np.ndarray
+    qd_max: np.ndarray
+    interior: int = 2
+    max_iter: int = 1000
+    tol: float = 1e-8
+
+    @property
+    def m(self) -> int:
+        """Number of jerk-controlled channels: s only (constant f_p) or s and f_p."""
+        return 1 if self.mode == "constant" else 2
+
+
+@dataclass(frozen=True)
+class OcpGuess:
+    """Primal initial guess: t_e, node states (N+1, 3m), controls (N, m), constant f_p."""
+
+    t_e: float
+    x: np.ndarray
+    u: np.ndarray
+    f_p: float
+
+
+@dataclass(frozen=True)
+class OcpResult:
+    """Raw optimum: the jerk profile of [s, f_p] and the solver's report."""
+
+    profile: JerkProfile
+    objective: float
+    status: str
+    success: bool
+    iterations: int
+    wall_time_s: float
+
+
+def _step(x: ca.SX, u: ca.SX, h: ca.SX, m: int) -> ca.SX:
+    """Closed-form constant-jerk step of eq 30a for x = [σ; σ̇; σ̈] (3m,)."""
+    p, v, a = x[0:m], x[m : 2 * m], x[2 * m : 3 * m]
+    return ca.vertcat(p + v * h + a * h**2 / 2 + u * h**3 / 6, v + a * h + u * h**2 / 2, a + u * h)
+
+
+class ReducedOcp:
+    """Eq 29 on one path, built once and solvable from any initial guess."""
+
+    def __init__(self, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> None:
+        t0 = time.perf_counter()
+        self.setup = setup
+        n, m = setup.intervals, setup.m
+        nx = 3 * m
+        table = coeffs.table()
+        self._interp = ca.interpolant("coef", "bspline", [coeffs.s], table.ravel(order="C"))
+        point = self._point_function(cones, table.shape[1])
+
+        t_e = ca.SX.sym("t_e")
+        x = ca.SX.sym("x", nx, n + 1)
+        u = ca.SX.sym("u", m, n)
+        fp_const = ca.SX.sym("f_p") if m == 1 else None
+        h = t_e / n
+
+        gaps, pts = [], []
+        for k in range(n):
+            gaps.append(x[:, k + 1] - _step(x[:, k], u[:, k], h, m))
+        for k in range(n + 1):
+            pts.append(x[:, k])
+        for k in range(n):
+            for j in range(1, setup.interior + 1):
+                pts.append(_step(x[:, k], u[:, k], h * j / (setup.interior + 1), m))
+        pts_m = ca.horzcat(*pts)
+        fp_row = pts_m[1, :] if m == 2 else ca.repmat(fp_const, 1, pts_m.shape[1])
+        g_pts = point.map(pts_m.shape[1])(pts_m[0, :], pts_m[m, :], pts_m[2 * m, :], fp_row)
+
+        if m == 2:
+            fp, fpd, fpdd, jf = x[1, :-1], x[3, :-1], x[5, :-1], u[1, :]
+            fp_int = h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf
+            cost = t_e + setup.k1 * ca.sum2(fp_int) + setup.k2 * h * ca.sumsqr(u)
+        else:
+            cost = t_e * (1 + setup.k1 * fp_const) + setup.k2 * h * ca.sumsqr(u)
+
+        parts = [t_e, ca.vec(x), ca.vec(u)] + ([fp_const] if m == 1 else [])
+        w = ca.vertcat(*parts)
+        g = ca.vertcat(ca.vertcat(*gaps), ca.vec(g_pts))
+        self._n_gap = nx * n
+        self._n_pts = pts_m.shape[1]
+        self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
+        self._lbw, self._ubw = self._variable_bounds()
+        self._w = w
+        opts = {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "ipopt.max_iter": setup.max_iter,
+            "ipopt.tol": setup.tol,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.linear_solver": "mumps",
+        }
+        self._solver = ca.nlpsol("ocp", "ipopt", {"x": w, "f": cost, "g": g}, opts)
+        self.build_time_s = time.perf_counter() - t0
+
+    # --- construction helpers -------------------------------------------------------------
+    def _point_function(self, cones: list[FrictionCone], width: int) -> ca.Function:
+        """Constraint values at one point (s, ṡ, s̈, f_p): cones, pushes, joint speeds, f_p."""
+        s, sd, sdd, fp = (ca.SX.sym(n) for n in ("s", "sd", "sdd", "fp"))
+        c = self._interp(ca.fmin(ca.fmax(s, 0), 1))
+        fb, fa, fc, ff, dq = c[0:8], c[8:16], c[16:24], c[24:32], c[32:44]
+        ch = [fb[i] * sd**2 + fa[i] * sdd + fc[i] + ff[i] * fp for i in range(8)]
+        scale = self.setup.fp_max
+        g = [(cone.tangential_sq(ch) - cone.push(ch) ** 2) / scale**2 for cone in cones]
+        g += [cone.push(ch) / scale for cone in cones]
+        qd_max = np.tile(self.setup.qd_max, 2)
+        g += [dq[i] * sd / qd_max[i] for i in range(12)]
+        g += [fp]
+        return ca.Function("point", [s, sd, sdd, fp], [ca.vertcat(*g)])
+
+    def _constraint_bounds(self, cones: list[FrictionCone], per_point: int) -> tuple[np.ndarray, np.ndarray]:
+        nc = len(cones)
+        lo = np.r_[np.full(nc, -np.inf), np.zeros(nc), -np.ones(12), self.setup.fp_min]
+        hi = np.r_[np.zeros(nc), np.full(nc, np.inf), np.ones(12), self.setup.fp_max]
+        assert lo.size == per_point
+        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts)]
+        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts)]
+        return lbg, ubg
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        st = self.setup
+        n, m = st.intervals, st.m
+        nx = 3 * m
+        lx = np.full((nx, n + 1), -np.inf)
+        ux = np.full((nx, n + 1), np.inf)
+        lx[0], ux[0] = 0.0, 1.0  # s ∈ [0, 1]
+        lx[m] = 0.0  # ṡ ≥ 0: the path is followed forwards
+        if m == 2:
+            lx[1], ux[1] = st.fp_min, st.fp_max
+        # Boundary conditions (29c-d): s = 0 → 1, rest at both ends, f_p free but steady.
+        for k, s_end in ((0, 0.0), (n, 1.0)):
+            lx[0, k] = ux[0, k] = s_end
+            for row in range(m, nx):
+                lx[row, k] = ux[row, k] = 0.0
+        umax = st.u_max[:m][:, None] * np.ones((m, n))
+        lo = [np.array([0.05]), lx.ravel(order="F"), (-umax).ravel(order="F")]
+        hi = [np.array([120.0]), ux.ravel(order="F"), umax.ravel(order="F")]
+        if m == 1:
+            lo.append(np.array([st.fp_min]))
+            hi.append(np.array([st.fp_max]))
+        return np.concatenate(lo), np.concatenate(hi)
+
+    # --- solving --------------------------------------------------------------------------
+    def pack(self, guess: OcpGuess) -> np.ndarray:
+        """Decision vector from a guess (clipped into the variable bounds)."""
+        m = self.setup.m
+        parts = [np.array([guess.t_e]), guess.x[:, : 3 * m].T.ravel(order="F"), guess.u[:, :m].T.ravel(order="F")]
+        if m == 1:
+            parts.append(np.array([guess.f_p]))
+        return np.clip(np.concatenate(parts), self._lbw, self._ubw)
+
+    def solve(self, guess: OcpGuess, progress: Callable[[str], None] | None = None) -> OcpResult:
+        """Run IPOPT from ``guess``; failure is a normal result (``success`` False)."""
+        t0 = time.perf_counter()
+        sol = self._solver(x0=self.pack(guess), lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg)
+        wall = time.perf_counter() - t0
+        stats = self._solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        st = self.setup
+        n, m = st.intervals, st.m
+        nx = 3 * m
+        t_e = float(w[0])
+        x = w[1 : 1 + nx * (n + 1)].reshape((nx, n + 1), order="F")
+        u = w[1 + nx * (n + 1) : 1 + nx * (n + 1) + m * n].reshape((m, n), order="F")
+        if m == 1:
+            fp = float(w[-1])
+            x0 = np.array([[0.0, fp], [0.0, 0.0], [0.0, 0.0]])
+            u2 = np.column_stack([u[0], np.zeros(n)])
+        else:
+            x0 = x[:, 0].reshape(3, 2)
+            u2 = u.T
+        if progress:
+            progress(f"IPOPT {stats['return_status']} after {stats['iter_count']} iterations in {wall:.2f} s")
+        return OcpResult(
+            profile=JerkProfile(t_e=t_e, x0=x0, u=u2),
+            objective=float(sol["f"]),
+            status=str(stats["return_status"]),
+            success=bool(stats["success"]),
+            iterations=int(stats["iter_count"]),
+            wall_time_s=wall,
+        )

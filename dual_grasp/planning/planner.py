@@ -1,0 +1,230 @@
+"""``plan_grasp``: scene + path → a verified, time- and force-optimal :class:`Plan`.
+
+Pipeline: static feasibility → constraint coefficients on an s-grid (IK branch of the
+home posture, reachability) → convex jerk-free bound (t_lb, warm start) → the OCP of
+eq 29 → exact sampling of the optimal controls at ≤ 4 ms → re-check of every constraint
+on that grid with the math core. A plan that violates a constraint by more than the
+tolerance is never returned.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from dual_grasp.errors import ConfigError, PhysicsError, SolverError
+from dual_grasp.model import grasp, kinematics
+from dual_grasp.model.path import Path
+from dual_grasp.model.scene import Scene
+from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
+from dual_grasp.planning.constraints import SIDES, arms, friction_cones, path_coefficients
+from dual_grasp.planning.ocp import OcpResult, OcpSetup, ReducedOcp
+from dual_grasp.planning.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
+from dual_grasp.planning.trajectory import uniform_grid
+
+Progress = Callable[[str], None]
+MAX_INTERVALS = 1000  # bounds memory and time of a single request
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """Planner settings; None means the scene's value.
+
+    Attributes
+    ----------
+    friction_model : 'paper' | 'limit_surface' (None: scene default).
+    k1, k2 : cost weights of eq 29a.
+    intervals : shooting intervals N.
+    warm_start : start IPOPT from the convex bound (else from the plain cold guess).
+    grid_points : s-grid of the constraint coefficient table and of the bound.
+    interior : constraint check points inside each shooting interval.
+    max_dt : sample period of the plan (s), at most 4 ms.
+    tolerance : relative violation allowed by the fine-grid re-check.
+    max_iter : IPOPT iteration limit.
+    """
+
+    friction_model: str | None = None
+    k1: float | None = None
+    k2: float | None = None
+    intervals: int | None = None
+    warm_start: bool = True
+    grid_points: int = 241
+    interior: int = 2
+    max_dt: float = 0.004
+    tolerance: float = 0.01
+    max_iter: int = 1000
+
+
+DEFAULT_INTERVALS = 60
+WARM_SLOWDOWN = 1.25  # the jerk limit makes the optimum this much slower than the bound
+
+
+def _check_request(scene: Scene, mode: str, opts: PlanOptions) -> tuple[str, int, float, float]:
+    if mode not in FP_MODES:
+        raise ConfigError("fp_mode", f"must be one of {', '.join(FP_MODES)}, got {mode!r}")
+    model = opts.friction_model or scene.friction_model
+    if model not in grasp.FRICTION_MODELS:
+        raise ConfigError("friction_model", f"must be one of {', '.join(grasp.FRICTION_MODELS)}, got {model!r}")
+    n = DEFAULT_INTERVALS if opts.intervals is None else opts.intervals
+    if not isinstance(n, int) or not 4 <= n <= MAX_INTERVALS:
+        raise ConfigError("intervals", f"must be an integer in [4, {MAX_INTERVALS}], got {n!r}")
+    k1 = scene.k1 if opts.k1 is None else opts.k1
+    k2 = scene.k2 if opts.k2 is None else opts.k2
+    for name, v in (("k1", k1), ("k2", k2)):
+        if not np.isfinite(v) or v < 0:
+            raise ConfigError(name, f"must be a finite number ≥ 0, got {v!r}")
+    if not 0 < opts.max_dt <= 0.004:
+        raise ConfigError("max_dt", "the plan's sample period must be in (0, 0.004] s")
+    fp_static = grasp.static_fp_min(scene, model)
+    if scene.fp_max < fp_static:
+        paper = grasp.static_fp_min(scene, "paper")
+        ls = grasp.static_fp_min(scene, "limit_surface")
+        raise PhysicsError(
+            f"holding the box at rest needs f_p ≥ {ls:.1f} N with the limit-surface model "
+            f"({paper:.1f} N = m_b·g/(2μ*) with the paper's) but fp_max = {scene.fp_max:g} N: "
+            f"raise limits.fp_max above {fp_static:.1f} N, or lower the mass / raise μ"
+        )
+    return model, n, k1, k2
+
+
+def plan_grasp(
+    scene: Scene,
+    path: Path,
+    mode: str = "variable",
+    options: PlanOptions | None = None,
+    progress: Progress | None = None,
+) -> Plan:
+    """Plan s(t) and f_p(t) together (paper §3.3) and verify the result.
+
+    Parameters
+    ----------
+    scene : the grasp scene (box, palms, robots, limits, weights).
+    path : the object path r(s), θ(s).
+    mode : 'constant' or 'variable' f_p.
+    options : planner settings (:class:`PlanOptions`).
+    progress : called with one-line progress messages.
+
+    Raises
+    ------
+    ConfigError, PhysicsError, ReachabilityError, SolverError
+        With a one-line message saying what to change.
+    """
+    opts = options or PlanOptions()
+    say = progress or (lambda _msg: None)
+    model, n, k1, k2 = _check_request(scene, mode, opts)
+    t_start = time.perf_counter()
+    s_grid = np.linspace(0.0, 1.0, opts.grid_points)
+    coeffs = path_coefficients(scene, path, s_grid)
+    cones = friction_cones(scene, model)
+    setup = OcpSetup(
+        mode=mode, intervals=n, k1=k1, k2=k2, fp_min=scene.fp_min, fp_max=scene.fp_max,
+        u_max=scene.u_max, qd_max=scene.qd_max, interior=opts.interior, max_iter=opts.max_iter,
+    )  # fmt: skip
+    say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {s_grid.size} points ready")
+    bound = convex_bound(coeffs, cones, setup)
+    say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
+    ocp = ReducedOcp(coeffs, cones, setup)
+    say(f"OCP built in {ocp.build_time_s:.2f} s; solving with IPOPT ...")
+    guess = warm_start(bound, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
+    res = ocp.solve(guess, say)
+    if not res.success:
+        raise SolverError(
+            res.status,
+            f"IPOPT did not converge after {res.iterations} iterations on {path.name} ({mode}); "
+            "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
+        )
+    plan = sample_plan(scene, path, mode, model, res, setup, bound.t_lb, opts.max_dt, ocp.build_time_s)
+    worst = max(plan.extras["recheck"].values())
+    if worst > 1.0 + opts.tolerance:
+        name = max(plan.extras["recheck"], key=plan.extras["recheck"].get)
+        raise SolverError(
+            "recheck",
+            f"the sampled plan violates '{name}' by {100 * (worst - 1):.1f} % (> {100 * opts.tolerance:.0f} %); "
+            "try more --intervals",
+        )
+    say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
+        f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
+    return plan
+
+
+def sample_plan(
+    scene: Scene,
+    path: Path,
+    mode: str,
+    model: str,
+    res: OcpResult,
+    setup: OcpSetup,
+    t_lb: float,
+    max_dt: float,
+    build_time_s: float,
+) -> Plan:
+    """Integrate the optimal controls exactly on a ≤ max_dt grid and evaluate everything there."""
+    prof = res.profile
+    t = uniform_grid(prof.t_e, max_dt)
+    x, u = prof.sample(t)
+    s = np.clip(x[:, 0, 0], 0.0, 1.0)
+    sd, sdd, sddd = x[:, 1, 0], x[:, 2, 0], u[:, 0]
+    f_p, fpd, fpdd = x[:, 0, 1], x[:, 1, 1], x[:, 2, 1]
+    motion = path.motion(s, sd, sdd, sddd)
+    forces = grasp.contact_forces(scene, motion, f_p)
+    q, qd = {}, {}
+    for side, arm in arms(scene).items():
+        palm = kinematics.palm_motion(scene, side, motion)
+        q0 = arm.ik_nearest(palm.T[0], scene.robot(side).home_q)
+        q[side] = kinematics.track_ik(arm, palm.T, q0, s, side)
+        qd[side] = np.stack([np.linalg.solve(arm.jacobian(qi), xi) for qi, xi in zip(q[side], palm.twist, strict=True)])
+    samples = PlanSamples(
+        t=t, s=s, sd=sd, sdd=sdd, sddd=sddd, f_p=f_p, fpd=fpd, fpdd=fpdd,
+        r=motion.r, rd=motion.rd, rdd=motion.rdd, theta=motion.theta, omega=motion.omega, omegad=motion.omegad,
+        q_left=q["left"], q_right=q["right"], qd_left=qd["left"], qd_right=qd["right"],
+        f_left=forces.f_left, f_right=forces.f_right, t_left_N=forces.t_left_N, t_right_N=forces.t_right_N,
+    )  # fmt: skip
+    recheck = constraint_ratios(scene, model, samples, u)
+    params = PlanParams(
+        mass=scene.mass, inertia=scene.inertia, mu=scene.mu, mu_star=scene.mu_star,
+        contact_radius=scene.contact_radius, width=scene.width, e_x=scene.e_x, e_y=scene.e_y, R_bl=scene.R_bl,
+        fp_min=scene.fp_min, fp_max=scene.fp_max, qd_max=scene.qd_max, u_max=scene.u_max,
+        k1=setup.k1, k2=setup.k2, g=scene.g, friction_model=model,
+    )  # fmt: skip
+    return Plan(
+        motion=path.name,
+        fp_mode=mode,
+        t_e=prof.t_e,
+        objective=res.objective,
+        solver=SolverStats(
+            name="ipopt", status=res.status, success=res.success, iterations=res.iterations,
+            wall_time_s=res.wall_time_s, intervals=setup.intervals, build_time_s=build_time_s, t_lb=t_lb,
+        ),
+        params=params,
+        robots={side: RobotFrames(base=scene.robot(side).base, tool=scene.robot(side).tool) for side in SIDES},
+        path=path.to_dict(),
+        samples=samples,
+        extras={"recheck": recheck, "t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb},
+    )
+
+
+def constraint_ratios(scene: Scene, model: str, samples: PlanSamples, u: np.ndarray) -> dict[str, float]:
+    """Worst ratio of every constraint on the sample grid (≤ 1 satisfied), named for reports.
+
+    Evaluated with the math core on the sampled motion (not the OCP's interpolated
+    coefficients), with the same friction-model registry the OCP and the bound use.
+
+    Parameters
+    ----------
+    u : (n, 2) jerks [s⃛, f⃛_p] active at each sample.
+    """
+    forces = grasp.ContactForces(
+        f_left=samples.f_left, f_right=samples.f_right, t_left_N=samples.t_left_N, t_right_N=samples.t_right_N
+    )
+    friction = grasp.friction_ratio(forces, scene, model)
+    out = {f"{side} friction": float(np.max(friction[:, j])) for j, side in enumerate(SIDES)}
+    for side in SIDES:
+        out[f"{side} joint speed"] = float(np.max(np.abs(getattr(samples, f"qd_{side}")) / scene.qd_max))
+    out["f_p max"] = float(np.max(samples.f_p) / scene.fp_max)
+    out["f_p min"] = float(scene.fp_min / np.min(samples.f_p))
+    out["s jerk"] = float(np.max(np.abs(u[:, 0])) / scene.u_max[0])
+    out["f_p jerk"] = float(np.max(np.abs(u[:, 1])) / scene.u_max[1])
+    return out

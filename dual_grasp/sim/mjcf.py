@@ -19,11 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, UR10E_LINK_MASS, UR10E_MAX_EFFORT
 from dual_grasp.model.scene import SIDES, Scene
 
-JOINT_NAMES: tuple[str, ...] = (
-    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
-)  # fmt: skip
+JOINT_NAMES: tuple[str, ...] = UR10E_JOINT_NAMES
 
 
 @dataclass(frozen=True)
@@ -52,9 +51,9 @@ class SimParams:
 
     timestep: float = 0.002
     kv: tuple[float, ...] = (5000.0, 5000.0, 3000.0, 1000.0, 1000.0, 1000.0)
-    force_range: tuple[float, ...] = (330.0, 330.0, 150.0, 56.0, 56.0, 56.0)
+    force_range: tuple[float, ...] = tuple(float(x) for x in UR10E_MAX_EFFORT)
     armature: tuple[float, ...] = (1.5, 1.5, 0.8, 0.2, 0.2, 0.2)
-    link_mass: tuple[float, ...] = (7.369, 13.051, 3.989, 2.1, 1.98, 0.615)
+    link_mass: tuple[float, ...] = UR10E_LINK_MASS
     link_radius: tuple[float, ...] = (0.075, 0.06, 0.05, 0.045, 0.045, 0.04)
     pad_mass: float = 0.2
     pad_k_normal: float = 2.0e4
@@ -190,7 +189,8 @@ def build_mjcf(
         for side in SIDES
     )
     sensors = "\n".join(
-        f'<force name="{side}_ft_force" site="{side}_ft_site"/>\n<torque name="{side}_ft_torque" site="{side}_ft_site"/>'
+        f'<force name="{side}_ft_force" site="{side}_ft_site"/>\n'
+        f'<torque name="{side}_ft_torque" site="{side}_ft_site"/>'
         for side in SIDES
     )
     actuators = "\n".join(

@@ -1,0 +1,20 @@
+# Admittance controller of one UR10e (paper §4, eqs 31-34). Loaded by dual_grasp.control.load_gains().
+# Every key is required; unknown keys are errors. SI units.
+
+translational:                    # eq 31a, in the palm frame F_j (x, y tangential, z = palm normal)
+  M: [200.0, 200.0, 50.0]         # kg, virtual mass M_t (eq 33a)
+  D: [2400.0, 2400.0, 3600.0]     # N s/m, virtual damping D_t (eq 33c)
+  K: [500.0, 500.0, 100.0]        # N/m, virtual stiffness K_t (eq 33e)
+rotational:                       # eq 31b with the quaternion stiffness of eq 32, palm frame
+  M: [15.0, 15.0, 15.0]           # kg m^2, virtual inertia M_r (eq 33b)
+  D: [1200.0, 1200.0, 1200.0]     # N m s/rad, virtual damping D_r (eq 33d)
+  K: [400.0, 400.0, 400.0]        # N m/rad, virtual stiffness K_r (eq 33f)
+pose_feedback: 20.0               # 1/s, gain on (commanded - measured) palm pose added to the commanded
+                                  #   twist: a velocity interface integrates tracking error, this removes it
+presqueeze_time: 3.0              # s, pre-squeeze phase before s = 0 (paper §5.3): ramp, then settle
+squeeze_ramp_time: 2.0            # s, smooth ramp of the internal force 0 -> f_p(0) at its start
+release_time: 1.0                 # s, smooth ramp of the internal force to 0 on release
+stop_time: 0.5                    # s, time to bring the path speed to rest on a controlled stop
+stale_timeout: 0.020              # s, a joint-state or wrench input older than this aborts (fault)
+start_tolerance: [0.005, 0.05]    # [m, rad], palm pose error allowed when the pre-squeeze starts
+slip_ratio: 1.0                   # 1, measured |f_T| / (mu |f_N|) above which slip_detected is set

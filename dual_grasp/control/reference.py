@@ -1,0 +1,148 @@
+"""The controller's reference: a plan turned, once at load, into palm trajectories of both robots.
+
+Per control step only interpolation on the plan's uniform grid is left (O(1) index, a few
+3-vectors and one quaternion nlerp), so a step stays well below a millisecond.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from dual_grasp.model.palms import palm_motion
+from dual_grasp.model.path import ObjectMotion, rot_xyz
+from dual_grasp.model.scene import SIDES, Scene
+from dual_grasp.planning.plan import Plan
+
+
+def quat_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions [η, εx, εy, εz] (scalar first) of rotation matrices (..., 3, 3) -> (..., 4)."""
+    xyzw = Rotation.from_matrix(np.asarray(R, dtype=float).reshape(-1, 3, 3)).as_quat()
+    return np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1).reshape(np.shape(R)[:-2] + (4,))
+
+
+def matrix_from_quat(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion [η, εx, εy, εz]."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _continuous(q: np.ndarray) -> np.ndarray:
+    """Flip quaternion signs along a sequence so neighbours are in the same hemisphere (for nlerp)."""
+    q = q.copy()
+    for i in range(1, len(q)):
+        if q[i] @ q[i - 1] < 0:
+            q[i] = -q[i]
+    return q
+
+
+@dataclass(frozen=True)
+class PalmSample:
+    """Desired state at one instant (all in F_0).
+
+    Attributes
+    ----------
+    s : path parameter.
+    f_p : N, planned internal force.
+    n : (3,) contact normal n_l = z_l.
+    p, R : (3,) m and (3, 3) desired pose of this robot's palm.
+    v, w : (3,) m/s, rad/s desired palm twist.
+    a, wd : (3,) m/s², rad/s² desired palm twist derivative.
+    R_other : (3, 3) desired orientation of the other palm (rotates its F/T reading to F_0).
+    r_BEl, r_BEr : (3,) m contact centres relative to B.
+    R_0l : (3, 3) F_l axes in F_0.
+    """
+
+    s: float
+    f_p: float
+    n: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    a: np.ndarray
+    wd: np.ndarray
+    R_other: np.ndarray
+    r_BEl: np.ndarray
+    r_BEr: np.ndarray
+    R_0l: np.ndarray
+
+
+class PlanReference:
+    """Palm trajectories of both robots precomputed from a plan (object motion ∘ contact offset).
+
+    Parameters
+    ----------
+    plan : the plan (uniform grid ≤ 4 ms).
+    scene : the scene (contact offsets r_BE, palm orientations R_bE).
+    side : "left" | "right", the robot this reference is for.
+    """
+
+    def __init__(self, plan: Plan, scene: Scene, side: str) -> None:
+        if side not in SIDES:
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        smp = plan.samples
+        n = len(smp)
+        zero = np.zeros((n, 3))
+        R = rot_xyz(smp.theta)
+        motion = ObjectMotion(s=smp.s, r=smp.r, rd=smp.rd, rdd=smp.rdd, rddd=zero, theta=smp.theta, R=R,
+                              omega=smp.omega, omegad=smp.omegad, omegadd=zero)
+        other = "right" if side == "left" else "left"
+        own = palm_motion(scene, side, motion)
+        oth = palm_motion(scene, other, motion)
+        self.side = side
+        self.t = np.asarray(smp.t, dtype=float)
+        self.t0 = float(self.t[0])
+        self.h = float(self.t[1] - self.t[0])
+        self.t_e = float(self.t[-1] - self.t[0])
+        self.n = n
+        self.s = np.asarray(smp.s, dtype=float)
+        self.f_p = np.asarray(smp.f_p, dtype=float)
+        self.R_0l = R @ scene.R_bl
+        self.normal = self.R_0l[:, :, 2].copy()
+        self.p = own.T[:, :3, 3].copy()
+        self.q = _continuous(quat_from_matrix(own.T[:, :3, :3]))
+        self.v = own.twist[:, :3].copy()
+        self.w = own.twist[:, 3:].copy()
+        self.a = own.twist_dot[:, :3].copy()
+        self.wd = own.twist_dot[:, 3:].copy()
+        self.R_other = oth.T[:, :3, :3].copy()
+        self.r_BEl = R @ scene.r_BE("left")
+        self.r_BEr = R @ scene.r_BE("right")
+
+    def at(self, tau: float) -> PalmSample:
+        """Desired state at plan time ``tau`` (s from the plan's first sample), clamped to [0, t_e]."""
+        x = (tau - 0.0) / self.h
+        if x <= 0.0:
+            i, u = 0, 0.0
+        elif x >= self.n - 1:
+            i, u = self.n - 2, 1.0
+        else:
+            i = int(x)
+            u = x - i
+        j = i + 1
+        k = j if u >= 0.5 else i
+        c0, c1 = 1.0 - u, u
+        q = c0 * self.q[i] + c1 * self.q[j]
+        q /= np.sqrt(q @ q)
+        return PalmSample(
+            s=c0 * self.s[i] + c1 * self.s[j],
+            f_p=c0 * self.f_p[i] + c1 * self.f_p[j],
+            n=self.normal[k],
+            p=c0 * self.p[i] + c1 * self.p[j],
+            R=matrix_from_quat(q),
+            v=c0 * self.v[i] + c1 * self.v[j],
+            w=c0 * self.w[i] + c1 * self.w[j],
+            a=c0 * self.a[i] + c1 * self.a[j],
+            wd=c0 * self.wd[i] + c1 * self.wd[j],
+            R_other=self.R_other[k],
+            r_BEl=self.r_BEl[k],
+            r_BEr=self.r_BEr[k],
+            R_0l=self.R_0l[k],
+        )

@@ -1,0 +1,202 @@
+"""Closed loop without ROS: both admittance controllers and the simulator in lockstep (2 ms).
+
+``run_closed_loop(plan, scene)`` runs pre-squeeze (support under the box), releases the support
+at s = 0, executes the plan, holds, and returns time series plus the acceptance metrics of
+issue 5: true slip (contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
+ε_max / ε_med (eqs 36-38), the friction cone with the true μ at every sample and the coupled
+(limit-surface) friction ratio.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dual_grasp.control.admittance import AdmittanceController, State
+from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.model.kinematics import UR10E_DH, Arm
+from dual_grasp.model.path import rot_xyz
+from dual_grasp.model.scene import SIDES, Scene
+from dual_grasp.planning.plan import Plan
+from dual_grasp.sim.mjcf import SimParams
+from dual_grasp.sim.simulator import Simulator
+
+
+@dataclass(frozen=True)
+class ClosedLoopResult:
+    """Time series (one row per 2 ms step) and metrics of one closed-loop run.
+
+    Attributes
+    ----------
+    t : (k,) s, time since the start of the pre-squeeze; the plan's s = 0 is at ``t_start``.
+    t_start, t_e : s, start and duration of the plan.
+    s : (k,) path parameter executed (left controller).
+    state : (k, 2) controller states [left, right] (``State`` values).
+    f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor.
+    f_n_plan : (k, 2) N, planned pushing normal force |f_N| at the executed s.
+    f_p_est : (k,) N, internal force estimated by the left controller (eq 9).
+    slip : (k, 2, 2) true slip since release [side, (mm, deg)], contact-vs-box.
+    palm_motion : (k, 2, 2) palm-vs-box motion since release [side, (mm, deg)] (includes pad deflection).
+    sliding_ratio : (k, 2) ground-truth |f_T|/(μ f_N) with the true μ.
+    coupled_ratio : (k, 2) ground-truth √((f_T/μ)² + (t_N/μ_t)²)/f_N, μ_t = (2/3)μR.
+    object_pos : (k, 3) m, box COM (ground truth).
+    metrics : dict of the acceptance figures (see :func:`metrics`).
+    """
+
+    t: np.ndarray
+    t_start: float
+    t_e: float
+    s: np.ndarray
+    state: np.ndarray
+    f_n: np.ndarray
+    f_n_plan: np.ndarray
+    f_p_est: np.ndarray
+    slip: np.ndarray
+    palm_motion: np.ndarray
+    sliding_ratio: np.ndarray
+    coupled_ratio: np.ndarray
+    object_pos: np.ndarray
+    metrics: dict[str, float]
+
+
+def with_constant_fp(plan: Plan, f_p: float) -> Plan:
+    """The same motion with the squeeze held at ``f_p`` (N): a control case that must slip at 8 N."""
+    smp = plan.samples
+    shift = f_p - smp.f_p
+    f_left = smp.f_left.copy()
+    f_right = smp.f_right.copy()
+    f_left[:, 2] += shift
+    f_right[:, 2] -= shift
+    samples = dataclasses.replace(smp, f_p=np.full_like(smp.f_p, f_p), fpd=np.zeros_like(smp.fpd),
+                                  fpdd=np.zeros_like(smp.fpdd), f_left=f_left, f_right=f_right)
+    return dataclasses.replace(plan, samples=samples, fp_mode="constant")
+
+
+def run_closed_loop(
+    plan: Plan,
+    scene: Scene,
+    gains: AdmittanceGains | None = None,
+    sim_params: SimParams | None = None,
+    hold_time: float = 1.0,
+) -> ClosedLoopResult:
+    """Run pre-squeeze, execution and hold of ``plan`` with both controllers and the simulator.
+
+    Parameters
+    ----------
+    plan : the plan to execute.
+    scene : the scene it was made for (the simulator uses its true μ, not μ*).
+    gains : admittance gains (default ``config/admittance.yaml``).
+    sim_params : simulator settings.
+    hold_time : s, hold after s = 1.
+
+    Returns
+    -------
+    ClosedLoopResult.
+    """
+    gains = gains or load_gains()
+    smp = plan.samples
+    box = np.eye(4)
+    box[:3, :3] = rot_xyz(smp.theta[0])
+    box[:3, 3] = smp.r[0]
+    sim = Simulator(scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
+    t_start = gains.presqueeze_time
+    ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)
+            for side in SIDES}
+    dt = sim.dt
+    t_e = float(smp.t[-1] - smp.t[0])
+    steps = int(math.ceil((t_start + t_e + hold_time) / dt))
+    t = np.empty(steps)
+    s = np.zeros(steps)
+    state = np.zeros((steps, 2), dtype=int)
+    f_n = np.zeros((steps, 2))
+    f_n_plan = np.zeros((steps, 2))
+    f_p_est = np.zeros(steps)
+    slip = np.zeros((steps, 2, 2))
+    palm = np.zeros((steps, 2, 2))
+    sliding = np.zeros((steps, 2))
+    coupled = np.zeros((steps, 2))
+    obj = np.zeros((steps, 3))
+    plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
+    mu = scene.mu
+    mu_t = 2.0 / 3.0 * mu * scene.contact_radius
+    palm_ref: dict[str, np.ndarray] = {}
+    readings = sim.readings()
+    for k in range(steps):
+        tk = sim.t
+        qd = {}
+        for j, side in enumerate(SIDES):
+            cmd = ctrl[side].step(tk, readings.q[side], readings.wrench["left"], readings.wrench["right"], dt)
+            qd[side] = cmd.qd
+            state[k, j] = int(cmd.state)
+            if side == "left" and cmd.diagnostics is not None:
+                s[k] = cmd.diagnostics.s
+                f_p_est[k] = cmd.diagnostics.f_p_estimated
+        if sim.supported and tk >= t_start:
+            sim.release_support()
+            T_b = sim.object_pose()
+            palm_ref = {side: np.linalg.inv(T_b) @ sim.palm_pose(side) for side in SIDES}
+        readings = sim.step(qd["left"], qd["right"])
+        t[k] = readings.t
+        T_b = readings.object_pose
+        obj[k] = T_b[:3, 3]
+        R_0l = T_b[:3, :3] @ scene.R_bl
+        tau = min(max(readings.t - t_start, 0.0), t_e)
+        i = min(int(round(tau / plan.dt)), len(smp) - 1)
+        f_n_plan[k] = np.abs(plan_fn[i])
+        for j, side in enumerate(SIDES):
+            P = sim.palm_pose(side)
+            f0 = -(P[:3, :3] @ readings.wrench[side][:3])  # palm on object, F_0
+            sign = 1.0 if side == "left" else -1.0
+            f_n[k, j] = sign * float(R_0l[:, 2] @ f0)
+            cw = readings.contact_wrench[side]
+            fl = R_0l.T @ cw[:3]
+            fn = sign * fl[2]
+            ft = math.hypot(fl[0], fl[1])
+            tn = float(R_0l[:, 2] @ cw[3:])
+            sliding[k, j] = ft / (mu * fn) if fn > 1e-9 else math.inf
+            coupled[k, j] = math.hypot(ft / mu, tn / mu_t) / fn if fn > 1e-9 else math.inf
+            if palm_ref:
+                sl = sim.slip(side)
+                slip[k, j] = (sl[0] * 1e3, math.degrees(sl[1]))
+                rel = np.linalg.inv(T_b) @ P
+                d_R = palm_ref[side][:3, :3].T @ rel[:3, :3]
+                ang = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(d_R) - 1.0))))
+                palm[k, j] = (np.linalg.norm(rel[:3, 3] - palm_ref[side][:3, 3]) * 1e3, math.degrees(ang))
+    res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_plan=f_n_plan,
+                           f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
+                           coupled_ratio=coupled, object_pos=obj, metrics={})
+    return dataclasses.replace(res, metrics=metrics(res))
+
+
+def metrics(res: ClosedLoopResult) -> dict[str, float]:
+    """Acceptance figures of a run.
+
+    Returns
+    -------
+    dict with ``slip_mm``, ``slip_deg`` (max true slip over both palms after release),
+    ``palm_mm``, ``palm_deg`` (max palm-vs-box motion), ``eps_max_left/right`` and
+    ``eps_med_left/right`` (%, eqs 36-38 over the execution s ∈ [0, 1], F/T-measured |f_N| against
+    the plan's), ``inside_cone`` (1.0 if the true-μ sliding ratio < 1 at every held sample),
+    ``max_sliding_ratio``, ``max_coupled_ratio``, ``dropped`` (1.0 if the box fell > 10 mm).
+    """
+    held = res.t > res.t_start
+    run = held & (res.t <= res.t_start + res.t_e)
+    out: dict[str, float] = {
+        "slip_mm": float(res.slip[:, :, 0].max()),
+        "slip_deg": float(res.slip[:, :, 1].max()),
+        "palm_mm": float(res.palm_motion[:, :, 0].max()),
+        "palm_deg": float(res.palm_motion[:, :, 1].max()),
+    }
+    for j, side in enumerate(SIDES):
+        exp = res.f_n[run, j]
+        mod = res.f_n_plan[run, j]
+        out[f"eps_max_{side}"] = float((exp.max() - mod.max()) / mod.max() * 100.0)  # eq 36
+        out[f"eps_med_{side}"] = float((exp.mean() - mod.mean()) / mod.mean() * 100.0)  # eqs 37-38
+    out["max_sliding_ratio"] = float(res.sliding_ratio[held].max())
+    out["max_coupled_ratio"] = float(res.coupled_ratio[held].max())
+    out["inside_cone"] = float(out["max_sliding_ratio"] < 1.0)
+    out["aborted"] = float(np.any(res.state == int(State.ABORTED)))
+    return out

@@ -37,19 +37,25 @@ weights:
 
 robots:
   # base: pose of each arm's DH frame 0 (UR base_link, z up) in F_0 = xyz [m] + rotation [1].
-  # home_q: rad, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3 (UR order). Elbow up,
-  # wrist away from singular (|sin q5| ~ 1): the IK branch nearest home is the one used along paths.
+  # home_q: rad, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3 (UR order); the IK
+  # branch nearest home is the one followed along every path.
   left:
     base_xyz: [0.0, -0.75, 0.0]   # m
     rotation:                     # 1, base axes (columns) in F_0
       - [0.0, 1.0, 0.0]
       - [-1.0, 0.0, 0.0]
       - [0.0, 0.0, 1.0]
-    home_q: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]     # rad
+    home_q: [-1.06, -1.113, 1.397, -0.284, 0.511, 3.142]   # rad, IK branch 4 (see below)
   right:
     base_xyz: [0.0, 0.75, 0.0]    # m
     rotation:                     # 1, base axes (columns) in F_0
       - [0.0, -1.0, 0.0]
       - [1.0, 0.0, 0.0]
       - [0.0, 0.0, 1.0]
-    home_q: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]     # rad
+    home_q: [-2.081, -2.029, -1.397, -2.857, -0.511, 0.0]  # rad, IK branch 3 (see below)
+  # Both homes hold the box at r = (0.6, 0, 0.45) m, theta = 0 (the paths start near there). They are
+  # Cartesian mirror images: elbows up at z ~ 0.73 m, wrists outside the box at y ~ -/+0.35 m,
+  # |sin q5| ~ 0.49, manipulability ~ 0.14. (The UR shoulder offset d4 makes the arm chiral, so the
+  # mirror image is a different IK branch: left 4, right 3 in dual_grasp.model.kinematics order.)
+  # Keep rotations about z_0 within ~0.3 rad of 0 near here: turning the palm normal onto the
+  # shoulder axis drives q5 -> 0 (wrist singularity) for one of the two arms.

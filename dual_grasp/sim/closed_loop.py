@@ -17,10 +17,12 @@ import numpy as np
 
 from dual_grasp.control.admittance import AdmittanceController, State
 from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.model.grasp import contact_forces
 from dual_grasp.model.kinematics import UR10E_DH, Arm
-from dual_grasp.model.path import rot_xyz
+from dual_grasp.model.palms import palm_motion
+from dual_grasp.model.path import ObjectMotion, rot_xyz
 from dual_grasp.model.scene import SIDES, Scene
-from dual_grasp.planning.plan import Plan
+from dual_grasp.planning.plan import SCHEMA, Plan
 from dual_grasp.sim.mjcf import SimParams
 from dual_grasp.sim.simulator import Simulator
 
@@ -200,3 +202,38 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     out["inside_cone"] = float(out["max_sliding_ratio"] < 1.0)
     out["aborted"] = float(np.any(res.state == int(State.ABORTED)))
     return out
+
+
+def hold_plan(scene: Scene, r: np.ndarray, theta: np.ndarray, f_p: float, duration: float = 0.5,
+              dt: float = 0.004) -> Plan:
+    """A plan that holds the box still at (r (3,) m, θ (3,) rad) squeezed by ``f_p`` (N).
+
+    The static case of eqs 10-11 (r̈ = ω = ω̇ = 0), with the joint angles of both robots from the
+    IK branch nearest their home postures; for static-hold, creep and start-up checks.
+    """
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n) * dt
+    rest = ObjectMotion.at_rest(np.tile(r, (n, 1)), np.tile(theta, (n, 1)))
+    forces = contact_forces(scene, rest, f_p)
+    q = {}
+    for side in SIDES:
+        T = palm_motion(scene, side, rest).T[0]
+        q[side] = Arm.from_setup(scene.robot(side)).ik_nearest(T, scene.robot(side).home_q)
+    zeros, z3 = np.zeros(n), np.zeros((n, 3))
+    samples = {
+        "t": t, "s": zeros, "sd": zeros, "sdd": zeros, "sddd": zeros, "f_p": np.full(n, float(f_p)),
+        "fpd": zeros, "fpdd": zeros, "r": rest.r, "rd": z3, "rdd": z3, "theta": rest.theta, "omega": z3,
+        "omegad": z3, "q_left": np.tile(q["left"], (n, 1)), "q_right": np.tile(q["right"], (n, 1)),
+        "qd_left": np.zeros((n, 6)), "qd_right": np.zeros((n, 6)), "f_left": forces.f_left,
+        "f_right": forces.f_right, "t_left_N": forces.t_left_N, "t_right_N": forces.t_right_N,
+    }
+    d = {
+        "schema": SCHEMA, "motion": "hold", "fp_mode": "constant", "t_e": float(t[-1]), "objective": 0.0,
+        "solver": {"name": "none", "status": "static", "success": True, "iterations": 0, "wall_time_s": 0.0,
+                   "intervals": 0},
+        "params": scene.plan_params(), "robots": scene.robots_params(),
+        "path": {"degree": 1, "position_control_points": [list(map(float, r))] * 2,
+                 "angle_control_points": [list(map(float, theta))] * 2, "knots": None},
+        "samples": {k: np.asarray(v).tolist() for k, v in samples.items()},
+    }
+    return Plan.from_dict(d, "hold_plan")

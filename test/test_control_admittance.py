@@ -1,0 +1,178 @@
+"""Admittance controller (issue 5): gains file, phases, signs of the admittance law, joint-speed limits
+and faults (issue 7 row 5) — the real controller on the real kinematics, no simulator needed."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import yaml
+
+from dual_grasp.control import gains as gains_mod
+from dual_grasp.control.admittance import AdmittanceController, State
+from dual_grasp.control.gains import load_gains
+from dual_grasp.errors import ConfigError
+from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.resources import config_path
+from dual_grasp.sim.closed_loop import hold_plan
+
+DT = 0.002
+ZERO = np.zeros(6)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene()
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return load_gains()
+
+
+@pytest.fixture(scope="module")
+def plan(scene):
+    return hold_plan(scene, np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=0.2)
+
+
+def _ctrl(side, scene, gains, plan, t_start=3.0):
+    return AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)
+
+
+def _q0(plan, side):
+    return getattr(plan.samples, f"q_{side}")[0]
+
+
+def test_shipped_gains_are_the_papers(gains):
+    np.testing.assert_array_equal(gains.M_t, [200, 200, 50])
+    np.testing.assert_array_equal(gains.D_t, [2400, 2400, 3600])
+    np.testing.assert_array_equal(gains.K_t, [500, 500, 100])
+    np.testing.assert_array_equal(gains.M_r, [15, 15, 15])
+    np.testing.assert_array_equal(gains.D_r, [1200, 1200, 1200])
+    np.testing.assert_array_equal(gains.K_r, [400, 400, 400])
+    assert gains.k_pose == 20.0 and gains.stale_timeout == 0.02
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d.pop("pose_feedback"), "pose_feedback"),
+    (lambda d: d.update(extra=1), "extra"),
+    (lambda d: d["translational"].update(M=[200, 200]), "translational.M"),
+    (lambda d: d["rotational"].update(M=[0, 15, 15]), "rotational.M"),
+    (lambda d: d.update(stale_timeout=float("nan")), "stale_timeout"),
+    (lambda d: d.update(squeeze_ramp_time=9.0), "squeeze_ramp_time"),
+])
+def test_bad_gains_name_the_key(mutate, key):
+    d = yaml.safe_load(config_path("admittance.yaml").read_text())
+    mutate(d)
+    with pytest.raises(ConfigError, match=key):
+        gains_mod.gains_from_dict(d)
+
+
+def test_idle_without_plan_commands_zero(scene, gains, plan):
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), gains)
+    cmd = c.step(0.0, _q0(plan, "left"), ZERO, ZERO, DT)
+    assert cmd.state == State.IDLE and not np.any(cmd.qd)
+
+
+def test_presqueeze_pushes_both_palms_into_the_box(scene, gains, plan):
+    """No force measured while f_pd ramps up: each palm is commanded along its own z (into the box)."""
+    for side in SIDES:
+        c = _ctrl(side, scene, gains, plan)
+        arm = Arm.from_setup(scene.robot(side))
+        q = _q0(plan, side)
+        for k in range(600):
+            cmd = c.step(k * DT, q, ZERO, ZERO, DT)
+        assert cmd.state == State.PRESQUEEZE
+        v = arm.jacobian(q) @ cmd.qd
+        z = arm.fk(q)[:3, 2]
+        assert v[:3] @ z > 1e-5 and np.linalg.norm(np.cross(v[:3], z)) < 1e-3 * np.linalg.norm(v[:3])
+        assert cmd.diagnostics.f_p_desired > 0 and cmd.diagnostics.f_p_estimated == pytest.approx(0.0)
+
+
+def test_measured_overforce_backs_the_palm_off(scene, gains, plan):
+    """At full squeeze, measuring 10 N more than f_p makes the palm retreat (sign of eq 31a)."""
+    for side in SIDES:
+        c = _ctrl(side, scene, gains, plan, t_start=0.0)
+        f = 40.0
+        w = np.array([0.0, 0.0, -f, 0.0, 0.0, 0.0])  # both palms pressed with 40 N (tool frame)
+        q = _q0(plan, side)
+        cmd = c.step(0.001, q, w, w, DT)
+        arm = Arm.from_setup(scene.robot(side))
+        v = arm.jacobian(q) @ cmd.qd
+        assert cmd.state == State.EXECUTING
+        assert cmd.diagnostics.f_p_estimated == pytest.approx(f, rel=1e-6)
+        assert v[:3] @ arm.fk(q)[:3, 2] < 0
+
+
+def test_phases_hold_stop_release(scene, gains, plan):
+    c = _ctrl("left", scene, gains, plan, t_start=0.0)
+    q = _q0(plan, "left")
+    states = []
+    t = 0.0
+    for _ in range(200):
+        states.append(c.step(t, q, ZERO, ZERO, DT).state)
+        t += DT
+    assert State.EXECUTING in states and states[-1] == State.HOLDING
+    c.release(t)
+    cmd = c.step(t, q, ZERO, ZERO, DT)
+    assert cmd.state == State.RELEASING
+    for _ in range(int(gains.release_time / DT) + 2):
+        t += DT
+        cmd = c.step(t, q, ZERO, ZERO, DT)
+    assert cmd.state == State.IDLE and not np.any(cmd.qd)
+    c.load_plan(plan, t + 0.001)
+    t += DT
+    assert c.step(t, q, ZERO, ZERO, DT).state == State.EXECUTING
+    c.stop(t)
+    assert c.state == State.STOPPING
+    for _ in range(int(gains.stop_time / DT) + 2):
+        t += DT
+        cmd = c.step(t, q, ZERO, ZERO, DT)
+    assert cmd.state == State.HOLDING
+
+
+def test_joint_speed_limits_hold_on_every_command(scene, gains, plan):
+    fast = dataclasses.replace(gains, k_pose=1e4)
+    c = AdmittanceController("right", scene, Arm.from_setup(scene.right), fast, plan, 0.0)
+    q = _q0(plan, "right") + 0.2  # far from the plan: huge pose feedback
+    q0 = _q0(plan, "right")
+    c.step(0.0, q0, ZERO, ZERO, DT)  # starts at the plan start (passes the start check)
+    for k in range(1, 20):
+        cmd = c.step(k * DT, q, ZERO, ZERO, DT)
+        assert np.all(np.abs(cmd.qd) <= scene.qd_hw_max * (1 + 1e-12))
+    assert np.max(np.abs(cmd.qd) / scene.qd_hw_max) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("fault", ["stale_wrench", "stale_q", "nan_wrench", "nan_q"])
+def test_faults_abort_with_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
+    c = _ctrl("left", scene, gains, plan, t_start=0.0)
+    q = _q0(plan, "left")
+    cmd = c.step(0.0, q, ZERO, ZERO, DT, stamps=(0.0, 0.0, 0.0))
+    assert cmd.state == State.EXECUTING
+    t = 0.010
+    stamps, wl, qq = (t, t, t), ZERO, q
+    if fault == "stale_wrench":
+        stamps = (t, t, t - 0.021)
+    elif fault == "stale_q":
+        stamps = (t - 0.025, t, t)
+    elif fault == "nan_wrench":
+        wl = np.full(6, np.nan)
+    else:
+        qq = q.copy()
+        qq[2] = np.nan
+    cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
+    assert cmd.state == State.ABORTED and not np.any(cmd.qd) and cmd.reason
+    cmd = c.step(t + DT, q, ZERO, ZERO, DT, stamps=(t + DT,) * 3)
+    assert cmd.state == State.ABORTED, "a fault latches"
+    c.load_plan(plan, t + 2 * DT)
+    cmd = c.step(t + 2 * DT, q, ZERO, ZERO, DT, stamps=(t + 2 * DT,) * 3)
+    assert cmd.state == State.EXECUTING, "a new plan re-arms"
+
+
+def test_palm_away_from_plan_start_aborts(scene, gains, plan):
+    c = _ctrl("left", scene, gains, plan, t_start=3.0)
+    q = _q0(plan, "left") + np.array([0.05, 0, 0, 0, 0, 0])
+    cmd = c.step(0.0, q, ZERO, ZERO, DT)
+    assert cmd.state == State.ABORTED and "from the plan start" in cmd.reason

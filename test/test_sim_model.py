@@ -1,0 +1,118 @@
+"""Simulator model (issue 5): generated MJCF compiles and steps warning-free, matches the DH kinematics,
+F/T sensors follow the UR-driver convention, and a static hold at the planned squeeze does not creep."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from dual_grasp.model.kinematics import UR10E_DH, Arm
+from dual_grasp.model.path import rot_xyz
+from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.sim.closed_loop import hold_plan, run_closed_loop
+from dual_grasp.sim.mjcf import build_mjcf
+from dual_grasp.sim.simulator import Simulator
+
+R0 = np.array([0.6, 0.0, 0.4])
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene()
+
+
+@pytest.fixture(scope="module")
+def plan(scene):
+    return hold_plan(scene, R0, np.zeros(3), 30.0, duration=0.2)
+
+
+def _sim(scene, plan):
+    box = np.eye(4)
+    box[:3, 3] = R0
+    return Simulator(scene, UR10E_DH, box, plan.samples.q_left[0], plan.samples.q_right[0])
+
+
+@pytest.mark.parametrize("theta", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.5)])
+def test_generated_mjcf_compiles_and_steps_without_warnings(scene, theta):
+    plan = hold_plan(scene, R0, np.array(theta), 30.0, duration=0.1)
+    box = np.eye(4)
+    box[:3, :3] = rot_xyz(theta)
+    box[:3, 3] = R0
+    xml = build_mjcf(scene, UR10E_DH, box, plan.samples.q_left[0], plan.samples.q_right[0])
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        data.ctrl[:] = 0.05 * rng.standard_normal(model.nu)
+        mujoco.mj_step(model, data)
+    assert all(int(w.number) == 0 for w in data.warning), [mujoco.mjtWarning(i).name for i, w in
+                                                           enumerate(data.warning) if w.number]
+    assert np.all(np.isfinite(data.qpos))
+
+
+def test_palm_sites_match_the_dh_kinematics(scene, plan):
+    sim = _sim(scene, plan)
+    rng = np.random.default_rng(1)
+    for side in SIDES:
+        arm = Arm.from_setup(scene.robot(side))
+        for _ in range(3):
+            q = rng.uniform(-np.pi, np.pi, 6)
+            sim.data.qpos[sim._qadr[side]] = q
+            mujoco.mj_kinematics(sim.model, sim.data)
+            np.testing.assert_allclose(sim.palm_pose(side), arm.fk(q), atol=1e-9)
+
+
+def test_friction_and_contact_parameters(scene, plan):
+    sim = _sim(scene, plan)
+    m = sim.model
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.noslip_iterations > 0
+    for i in range(m.npair):
+        assert m.pair_dim[i] == 4
+        np.testing.assert_allclose(m.pair_friction[i, :3], [scene.mu, scene.mu, 2 / 3 * scene.mu * 0.05])
+    box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "box")
+    assert m.body_mass[box] == pytest.approx(scene.mass)
+
+
+def test_static_hold_ft_convention_and_no_creep(scene):
+    """Squeezed at 30 N and released: F/T z < 0 (environment pushes the tool back), palm-on-object
+    contact wrench along ±n carries half the weight each, creep < 0.01 mm/s, slip excludes pad deflection."""
+    plan = hold_plan(scene, R0, np.zeros(3), 30.0, duration=0.2)
+    res = run_closed_loop(plan, scene, hold_time=1.5)
+    assert res.metrics["aborted"] == 0.0
+    assert res.metrics["slip_mm"] < 0.5 and res.metrics["slip_deg"] < 0.5
+    late = res.t > res.t[-1] - 1.0
+    k0, k1 = np.flatnonzero(late)[[0, -1]]
+    creep = np.abs(res.slip[k1, :, 0] - res.slip[k0, :, 0]) / (res.t[k1] - res.t[k0])  # mm/s
+    assert np.all(creep < 0.01)
+    np.testing.assert_allclose(res.f_n[-1], 30.0, rtol=0.03)
+    assert np.all(res.palm_motion[-1, :, 0] > res.slip[-1, :, 0] + 0.3), "palm-vs-box includes pad deflection"
+    assert res.metrics["inside_cone"] == 1.0
+
+
+def test_sensor_readings_signs(scene, plan):
+    sim = _sim(scene, plan)
+    n = scene.R_bl[:, 2]
+    z = np.zeros(6)
+    for side in SIDES:
+        arm = Arm.from_setup(scene.robot(side))
+        T = arm.fk(sim.readings().q[side])
+        assert np.allclose(T[:3, 2], n if side == "left" else -n, atol=1e-9)
+    # push both palms 2 mm into the box along their z within 0.2 s, box still on its support
+    for _ in range(100):
+        qd = {}
+        r = sim.readings()
+        for side in SIDES:
+            arm = Arm.from_setup(scene.robot(side))
+            T, J = arm.fk_jacobian(r.q[side])
+            qd[side] = np.linalg.solve(J, np.concatenate([0.01 * T[:3, 2], np.zeros(3)]))
+        r = sim.step(qd["left"], qd["right"])
+    for _ in range(50):
+        r = sim.step(z, z)
+    for side in SIDES:
+        assert r.wrench[side][2] < -5.0, "pressing the palm onto the box reads a negative tool-z force"
+        sign = 1.0 if side == "left" else -1.0
+        assert sign * (r.contact_wrench[side][:3] @ n) > 5.0, "the palm pushes the object along its own z"
+        f0 = -(sim.palm_pose(side)[:3, :3] @ r.wrench[side][:3])
+        np.testing.assert_allclose(f0, r.contact_wrench[side][:3], atol=0.5)

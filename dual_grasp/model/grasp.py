@@ -33,6 +33,17 @@ def skew(v: ArrayLike) -> np.ndarray:
     ], axis=-2)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a × b for (n, 3) arrays (np.cross has a large per-call overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 # ===================================================================== grasp matrices (eqs 4-9)
 def _blocks(rows: list[list[np.ndarray | float]], lead: tuple[int, ...]) -> np.ndarray:
     eye = np.broadcast_to(np.eye(3), lead + (3, 3))
@@ -114,7 +125,8 @@ def internal_wrench(h_l: ArrayLike, h_r: ArrayLike, r_BEl: ArrayLike, r_BEr: Arr
     hl, hr = np.asarray(h_l, dtype=float), np.asarray(h_r, dtype=float)
     fl, tl, fr, tr = hl[..., :3], hl[..., 3:], hr[..., :3], hr[..., 3:]
     f_p = 0.5 * (fl - fr)
-    t_p = 0.5 * (np.cross(r_BEl, fl) + tl - np.cross(r_BEr, fr) - tr)
+    rl, rr = np.asarray(r_BEl, dtype=float), np.asarray(r_BEr, dtype=float)
+    t_p = 0.5 * (cross(rl, fl) + tl - cross(rr, fr) - tr)
     return np.concatenate([f_p, t_p], axis=-1)
 
 
@@ -129,9 +141,11 @@ def net_wrench(scene: Scene, motion: ObjectMotion) -> np.ndarray:
     (n, 6).
     """
     f_b = scene.mass * (motion.rdd - scene.g_vec)
-    theta_0 = np.einsum("nij,jk,nlk->nil", motion.R, scene.inertia, motion.R)
-    t_b = (np.einsum("nij,nj->ni", theta_0, motion.omegad)
-           + np.cross(motion.omega, np.einsum("nij,nj->ni", theta_0, motion.omega)))
+    # Euler's equation in F_b (constant Θ_B), rotated back: avoids forming R·Θ_B·Rᵀ per sample.
+    w_b = np.einsum("nji,nj->ni", motion.R, motion.omega)
+    wd_b = np.einsum("nji,nj->ni", motion.R, motion.omegad)
+    t_body = wd_b @ scene.inertia.T + cross(w_b, w_b @ scene.inertia.T)
+    t_b = np.einsum("nij,nj->ni", motion.R, t_body)
     return np.concatenate([f_b, t_b], axis=1)
 
 
@@ -159,8 +173,8 @@ def contact_wrenches(scene: Scene, motion: ObjectMotion, f_p: ArrayLike) -> tupl
     fp = np.broadcast_to(np.asarray(f_p, dtype=float), (motion.n,))[:, None] * n_l
     half_f, half_t = 0.5 * h_b[:, :3], 0.5 * h_b[:, 3:]
     f_l, f_r = half_f + fp, half_f - fp
-    t_l = half_t - np.cross(r_l, f_l)
-    t_r = half_t - np.cross(r_r, f_r)
+    t_l = half_t - cross(r_l, f_l)
+    t_r = half_t - cross(r_r, f_r)
     return np.concatenate([f_l, t_l], axis=1), np.concatenate([f_r, t_r], axis=1)
 
 

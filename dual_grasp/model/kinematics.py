@@ -221,18 +221,26 @@ def _shifted(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     return solutions + _TWO_PI * np.round((q_ref - solutions) / _TWO_PI)
 
 
-def nearest_branch(solutions: np.ndarray, q_ref: np.ndarray) -> int | None:
-    """Index of the row of ``solutions`` (k, 6) nearest ``q_ref`` (6,) modulo 2π; None if all NaN."""
-    dist = np.sum((_shifted(solutions, q_ref) - q_ref) ** 2, axis=1)
+def _nearest(solutions: np.ndarray, q_ref: np.ndarray) -> tuple[int, np.ndarray] | None:
+    """(index, 2π-shifted row) of the solution nearest ``q_ref``; None if every row is NaN."""
+    shifted = _shifted(solutions, q_ref)
+    dist = np.sum((shifted - q_ref) ** 2, axis=1)
     if np.all(np.isnan(dist)):
         return None
-    return int(np.nanargmin(dist))
+    k = int(np.nanargmin(dist))
+    return k, shifted[k]
+
+
+def nearest_branch(solutions: np.ndarray, q_ref: np.ndarray) -> int | None:
+    """Index of the row of ``solutions`` (k, 6) nearest ``q_ref`` (6,) modulo 2π; None if all NaN."""
+    found = _nearest(solutions, q_ref)
+    return None if found is None else found[0]
 
 
 def nearest_solution(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
     """Row of ``solutions`` (k, 6), shifted by multiples of 2π, nearest ``q_ref`` (6,); None if all NaN."""
-    k = nearest_branch(solutions, q_ref)
-    return None if k is None else _shifted(solutions[k], q_ref)
+    found = _nearest(solutions, q_ref)
+    return None if found is None else found[1]
 
 
 def track_ik(arm: Arm, T: ArrayLike, q_start: ArrayLike, s: ArrayLike, robot_name: str | None = None, *,
@@ -272,10 +280,10 @@ def track_ik(arm: Arm, T: ArrayLike, q_start: ArrayLike, s: ArrayLike, robot_nam
         p = Ts[k, :3, 3]
         where = f"pose x={p[0]:.3f}, y={p[1]:.3f}, z={p[2]:.3f}"
         sols = arm.ik(Ts[k])
-        nearest = nearest_branch(sols, prev)
-        if nearest is None:
+        found = _nearest(sols, prev)
+        if found is None:
             raise ReachabilityError(name, float(ss[k]), f"{where} out of reach")
-        q = _shifted(sols[nearest], prev)
+        nearest, q = found
         m = arm.manipulability(q)
         if m < min_manipulability:
             raise ReachabilityError(name, float(ss[k]),

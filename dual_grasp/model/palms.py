@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from dual_grasp.model.grasp import cross
 from dual_grasp.model.path import ObjectMotion
 from dual_grasp.model.scene import Scene
 
@@ -48,6 +49,6 @@ def palm_motion(scene: Scene, side: str, motion: ObjectMotion) -> PalmMotion:
     T[:, :3, 3] = motion.r + p
     T[:, 3, 3] = 1.0
     w = motion.omega
-    v = motion.rd + np.cross(w, p)
-    a = motion.rdd + np.cross(motion.omegad, p) + np.cross(w, np.cross(w, p))
+    v = motion.rd + cross(w, p)
+    a = motion.rdd + cross(motion.omegad, p) + cross(w, cross(w, p))
     return PalmMotion(T=T, twist=np.concatenate([v, w], axis=1), twist_dot=np.concatenate([a, motion.omegad], axis=1))

@@ -32,6 +32,15 @@ _KEYS: dict[str, bool] = {  # key -> required
 
 
 # ===================================================================== rotation helpers
+def _mat3(rows: tuple[tuple[np.ndarray | float, ...], ...], shape: tuple[int, ...]) -> np.ndarray:
+    """(…, 3, 3) array from 3×3 nested entries (arrays of ``shape`` or scalars): one allocation, no stacking."""
+    out = np.empty(shape + (3, 3))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            out[..., i, j] = v
+    return out
+
+
 def rot_xyz(theta: ArrayLike) -> np.ndarray:
     """Rotation matrices R = Rx(θx)·Ry(θy)·Rz(θz) of F_b in F_0 (eq 17b's orientation).
 
@@ -46,11 +55,9 @@ def rot_xyz(theta: ArrayLike) -> np.ndarray:
     t = np.asarray(theta, dtype=float)
     ca, cb, cc = np.cos(t[..., 0]), np.cos(t[..., 1]), np.cos(t[..., 2])
     sa, sb, sc = np.sin(t[..., 0]), np.sin(t[..., 1]), np.sin(t[..., 2])
-    return np.stack([
-        np.stack([cb * cc, -cb * sc, sb], axis=-1),
-        np.stack([ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb], axis=-1),
-        np.stack([sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb], axis=-1),
-    ], axis=-2)
+    return _mat3(((cb * cc, -cb * sc, sb),
+                  (ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb),
+                  (sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb)), t.shape[:-1])
 
 
 def A_matrix(theta: ArrayLike) -> np.ndarray:
@@ -67,12 +74,7 @@ def A_matrix(theta: ArrayLike) -> np.ndarray:
     t = np.asarray(theta, dtype=float)
     ca, sa = np.cos(t[..., 0]), np.sin(t[..., 0])
     cb, sb = np.cos(t[..., 1]), np.sin(t[..., 1])
-    one, zero = np.ones_like(ca), np.zeros_like(ca)
-    return np.stack([
-        np.stack([one, zero, sb], axis=-1),
-        np.stack([zero, ca, -sa * cb], axis=-1),
-        np.stack([zero, sa, ca * cb], axis=-1),
-    ], axis=-2)
+    return _mat3(((1.0, 0.0, sb), (0.0, ca, -sa * cb), (0.0, sa, ca * cb)), t.shape[:-1])
 
 
 def A_dot(theta: ArrayLike, theta_dot: ArrayLike) -> np.ndarray:
@@ -90,12 +92,9 @@ def A_dot(theta: ArrayLike, theta_dot: ArrayLike) -> np.ndarray:
     ca, sa = np.cos(t[..., 0]), np.sin(t[..., 0])
     cb, sb = np.cos(t[..., 1]), np.sin(t[..., 1])
     da, db = td[..., 0], td[..., 1]
-    zero = np.zeros_like(ca * da)
-    return np.stack([
-        np.stack([zero, zero, cb * db], axis=-1),
-        np.stack([zero, -sa * da, -ca * cb * da + sa * sb * db], axis=-1),
-        np.stack([zero, ca * da, -sa * cb * da - ca * sb * db], axis=-1),
-    ], axis=-2)
+    return _mat3(((0.0, 0.0, cb * db),
+                  (0.0, -sa * da, -ca * cb * da + sa * sb * db),
+                  (0.0, ca * da, -sa * cb * da - ca * sb * db)), np.broadcast_shapes(t.shape, td.shape)[:-1])
 
 
 def A_ddot(theta: ArrayLike, theta_dot: ArrayLike, theta_ddot: ArrayLike) -> np.ndarray:
@@ -114,15 +113,13 @@ def A_ddot(theta: ArrayLike, theta_dot: ArrayLike, theta_ddot: ArrayLike) -> np.
     ca, sa = np.cos(t[..., 0]), np.sin(t[..., 0])
     cb, sb = np.cos(t[..., 1]), np.sin(t[..., 1])
     da, db, dda, ddb = td[..., 0], td[..., 1], tdd[..., 0], tdd[..., 1]
-    zero = np.zeros_like(ca * da * dda)
     sq = da * da + db * db
-    return np.stack([
-        np.stack([zero, zero, -sb * db * db + cb * ddb], axis=-1),
-        np.stack([zero, -ca * da * da - sa * dda,
-                  sa * cb * sq + 2 * ca * sb * da * db - ca * cb * dda + sa * sb * ddb], axis=-1),
-        np.stack([zero, -sa * da * da + ca * dda,
-                  -ca * cb * sq + 2 * sa * sb * da * db - sa * cb * dda - ca * sb * ddb], axis=-1),
-    ], axis=-2)
+    return _mat3(((0.0, 0.0, -sb * db * db + cb * ddb),
+                  (0.0, -ca * da * da - sa * dda,
+                   sa * cb * sq + 2 * ca * sb * da * db - ca * cb * dda + sa * sb * ddb),
+                  (0.0, -sa * da * da + ca * dda,
+                   -ca * cb * sq + 2 * sa * sb * da * db - sa * cb * dda - ca * sb * ddb)),
+                 np.broadcast_shapes(t.shape, td.shape, tdd.shape)[:-1])
 
 
 # ===================================================================== motion

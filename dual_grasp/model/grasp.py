@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 
 def skew(v: ArrayLike) -> np.ndarray:
-    """Skew-symmetric matrix ṽ with ṽ·x = v × x (the paper's ~), (..., 3) -> (..., 3, 3)."""
+    """Skew-symmetric matrix ṽ with ṽ·x = v × x (the r̃ of eq 2b), (..., 3) -> (..., 3, 3)."""
     a = np.asarray(v, dtype=float)
     z = np.zeros_like(a[..., 0])
     return np.stack([
@@ -34,7 +34,7 @@ def skew(v: ArrayLike) -> np.ndarray:
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a × b for (n, 3) arrays (np.cross has a large per-call overhead)."""
+    """Row-wise a × b for (n, 3) arrays, as in eq 1b (np.cross has a large per-call overhead)."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))

@@ -20,7 +20,10 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from dual_grasp.errors import ReachabilityError
+from dual_grasp.model.palms import PalmMotion, palm_motion
 from dual_grasp.model.scene import RobotSetup
+
+__all__ = ["UR10E_DH", "Arm", "PalmMotion", "ik_dh", "nearest_branch", "nearest_solution", "palm_motion", "track_ik"]
 
 UR10E_DH: dict[str, tuple[float, ...]] = {
     "d": (0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655),
@@ -51,7 +54,7 @@ _TWO_PI = 2 * math.pi
 
 
 def dh_transform(d: float, a: float, alpha: float) -> np.ndarray:
-    """Fixed part Tz(d)·Tx(a)·Rx(α) of one standard DH link, (4, 4)."""
+    """Fixed part Tz(d)·Tx(a)·Rx(α) of one standard DH link, (4, 4) (the chain behind eq 30b's J)."""
     ca, sa = math.cos(alpha), math.sin(alpha)
     return np.array([[1.0, 0.0, 0.0, a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
 
@@ -74,7 +77,7 @@ def _acos_clip(c: float) -> float:
 
 
 def ik_dh(T06: np.ndarray) -> np.ndarray:
-    """All 8 closed-form IK branches of the flange pose T06 in DH frame 0 (branch order: module doc).
+    """All 8 closed-form IK branches of the flange pose T06 in DH frame 0 (eq 29c; order: module doc).
 
     Parameters
     ----------
@@ -172,7 +175,7 @@ class Arm:
         return pin.updateFramePlacement(self.model, self.data, self.palm_id).homogeneous
 
     def fk_flange(self, q: ArrayLike) -> np.ndarray:
-        """Flange (UR tool0) pose in F_0, (4, 4)."""
+        """Flange (UR tool0) pose in F_0, (4, 4) (eq 30b's arm without the palm)."""
         pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
         return pin.updateFramePlacement(self.model, self.data, self.flange_id).homogeneous
 
@@ -232,13 +235,13 @@ def _nearest(solutions: np.ndarray, q_ref: np.ndarray) -> tuple[int, np.ndarray]
 
 
 def nearest_branch(solutions: np.ndarray, q_ref: np.ndarray) -> int | None:
-    """Index of the row of ``solutions`` (k, 6) nearest ``q_ref`` (6,) modulo 2π; None if all NaN."""
+    """Index of the row of ``solutions`` (k, 6) nearest ``q_ref`` (6,) modulo 2π; None if all NaN (eq 29c)."""
     found = _nearest(solutions, q_ref)
     return None if found is None else found[0]
 
 
 def nearest_solution(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:
-    """Row of ``solutions`` (k, 6), shifted by multiples of 2π, nearest ``q_ref`` (6,); None if all NaN."""
+    """Row of ``solutions`` (k, 6), 2π-shifted, nearest ``q_ref`` (6,); None if all NaN (eq 29c)."""
     found = _nearest(solutions, q_ref)
     return None if found is None else found[1]
 

@@ -33,7 +33,7 @@ _KEYS: dict[str, bool] = {  # key -> required
 
 # ===================================================================== rotation helpers
 def _mat3(rows: tuple[tuple[np.ndarray | float, ...], ...], shape: tuple[int, ...]) -> np.ndarray:
-    """(…, 3, 3) array from 3×3 nested entries (arrays of ``shape`` or scalars): one allocation, no stacking."""
+    """(…, 3, 3) array from 3×3 nested entries (arrays of ``shape`` or scalars), e.g. eq 22's A; one allocation."""
     out = np.empty(shape + (3, 3))
     for i, row in enumerate(rows):
         for j, v in enumerate(row):
@@ -149,7 +149,7 @@ class ObjectMotion:
 
     @property
     def n(self) -> int:
-        """Number of samples."""
+        """Number of samples of the motion (eqs 19-21)."""
         return int(self.r.shape[0])
 
     @classmethod

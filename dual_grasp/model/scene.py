@@ -35,7 +35,7 @@ def _frozen(a: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
 
 
 def translation_z(dz: float) -> np.ndarray:
-    """Homogeneous transform translating by ``dz`` along z (the flange→palm tool, DESIGN.md).
+    """Homogeneous transform translating by ``dz`` along z: the flange→palm tool placing E_j (eq 16).
 
     Returns
     -------
@@ -47,13 +47,13 @@ def translation_z(dz: float) -> np.ndarray:
 
 
 def is_rotation(r: np.ndarray, tol: float = 1e-6) -> bool:
-    """True when ``r`` (3, 3) is orthonormal with determinant +1 (within ``tol``)."""
+    """True when ``r`` (3, 3) is orthonormal with determinant +1 (within ``tol``), as R_bl of eq 16 must be."""
     return r.shape == (3, 3) and np.allclose(r.T @ r, np.eye(3), atol=tol) and abs(np.linalg.det(r) - 1.0) < tol
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class RobotSetup:
-    """Where one UR10e stands and what it holds.
+    """Where one UR10e stands and what it holds (the robot of eq 30b-c).
 
     Attributes
     ----------
@@ -183,7 +183,7 @@ class Scene:
         return np.array([0.0, 0.0, -self.g])
 
     def robot(self, side: str) -> RobotSetup:
-        """The ``RobotSetup`` of ``side`` ("left" | "right")."""
+        """The ``RobotSetup`` of ``side`` ("left" | "right"), the j = l, r of eq 30b-c."""
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         return self.left if side == "left" else self.right

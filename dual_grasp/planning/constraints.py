@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from dual_grasp.model import grasp, kinematics
+from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import Scene
 
@@ -127,7 +128,7 @@ def joint_path(scene: Scene, path: Path, s: np.ndarray) -> tuple[np.ndarray, np.
     unit = path.motion(s, np.ones_like(s), np.zeros_like(s))
     qs, dqs = [], []
     for side, arm in arms(scene).items():
-        palm = kinematics.palm_motion(scene, side, unit)
+        palm = palm_motion(scene, side, unit)
         q0 = arm.ik_nearest(palm.T[0], scene.robot(side).home_q)
         q = kinematics.track_ik(arm, palm.T, q0, s, side)
         dq = np.stack([np.linalg.solve(arm.jacobian(qi), xi) for qi, xi in zip(q, palm.twist, strict=True)])

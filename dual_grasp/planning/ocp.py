@@ -102,39 +102,35 @@ class ReducedOcp:
         self._interp = ca.interpolant("coef", "bspline", [coeffs.s], table.ravel(order="C"))
         point = self._point_function(cones, table.shape[1])
 
-        t_e = ca.SX.sym("t_e")
-        x = ca.SX.sym("x", nx, n + 1)
-        u = ca.SX.sym("u", m, n)
-        fp_const = ca.SX.sym("f_p") if m == 1 else None
-        h = t_e / n
+        # One SX kernel per interval (exact step + interior points), mapped over the horizon in
+        # an MX graph: CasADi then differentiates the kernels once instead of N unrolled copies,
+        # which makes building ~10x faster at the same solve speed.
+        xs, us, hs = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h")
+        inner = [_step(xs, us, hs * j / (setup.interior + 1), m) for j in range(1, setup.interior + 1)]
+        kernel = ca.Function("interval", [xs, us, hs], [_step(xs, us, hs, m), ca.horzcat(*inner)])
 
-        gaps, pts = [], []
-        for k in range(n):
-            gaps.append(x[:, k + 1] - _step(x[:, k], u[:, k], h, m))
-        for k in range(n + 1):
-            pts.append(x[:, k])
-        for k in range(n):
-            for j in range(1, setup.interior + 1):
-                pts.append(_step(x[:, k], u[:, k], h * j / (setup.interior + 1), m))
-        pts_m = ca.horzcat(*pts)
-        fp_row = pts_m[1, :] if m == 2 else ca.repmat(fp_const, 1, pts_m.shape[1])
-        g_pts = point.map(pts_m.shape[1])(pts_m[0, :], pts_m[m, :], pts_m[2 * m, :], fp_row)
+        n_w = 1 + nx * (n + 1) + m * n + (1 if m == 1 else 0)
+        w = ca.MX.sym("w", n_w)
+        t_e = w[0]
+        x = ca.reshape(w[1 : 1 + nx * (n + 1)], nx, n + 1)
+        u = ca.reshape(w[1 + nx * (n + 1) : 1 + nx * (n + 1) + m * n], m, n)
+        h = t_e / n
+        x_next, x_inner = kernel.map(n)(x[:, :-1], u, ca.repmat(h, 1, n))
+        pts = ca.horzcat(x, x_inner)
+        fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, pts.shape[1])
+        g_pts = point.map(pts.shape[1])(pts[0, :], pts[m, :], pts[2 * m, :], fp_row)
 
         if m == 2:
             fp, fpd, fpdd, jf = x[1, :-1], x[3, :-1], x[5, :-1], u[1, :]
             fp_int = h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf
             cost = t_e + setup.k1 * ca.sum2(fp_int) + setup.k2 * h * ca.sumsqr(u)
         else:
-            cost = t_e * (1 + setup.k1 * fp_const) + setup.k2 * h * ca.sumsqr(u)
-
-        parts = [t_e, ca.vec(x), ca.vec(u)] + ([fp_const] if m == 1 else [])
-        w = ca.vertcat(*parts)
-        g = ca.vertcat(ca.vertcat(*gaps), ca.vec(g_pts))
+            cost = t_e * (1 + setup.k1 * w[-1]) + setup.k2 * h * ca.sumsqr(u)
+        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts))
         self._n_gap = nx * n
-        self._n_pts = pts_m.shape[1]
+        self._n_pts = pts.shape[1]
         self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
         self._lbw, self._ubw = self._variable_bounds()
-        self._w = w
         opts = {
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",

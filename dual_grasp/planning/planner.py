@@ -17,10 +17,18 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError, PhysicsError, SolverError
 from dual_grasp.model import grasp, kinematics
+from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import Scene
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
-from dual_grasp.planning.constraints import SIDES, arms, friction_cones, path_coefficients
+from dual_grasp.planning.constraints import (
+    SIDES,
+    FrictionCone,
+    PathCoefficients,
+    arms,
+    friction_cones,
+    path_coefficients,
+)
 from dual_grasp.planning.ocp import OcpResult, OcpSetup, ReducedOcp
 from dual_grasp.planning.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.planning.trajectory import uniform_grid
@@ -40,7 +48,8 @@ class PlanOptions:
     intervals : shooting intervals N.
     warm_start : start IPOPT from the convex bound (else from the plain cold guess).
     grid_points : s-grid of the constraint coefficient table and of the bound.
-    interior : constraint check points inside each shooting interval.
+    interior : constraint check points inside each shooting interval (None: enough for about
+        150 checks along the motion, at least 2, so coarse grids are checked as densely).
     max_dt : sample period of the plan (s), at most 4 ms.
     tolerance : relative violation allowed by the fine-grid re-check.
     max_iter : IPOPT iteration limit.
@@ -52,7 +61,7 @@ class PlanOptions:
     intervals: int | None = None
     warm_start: bool = True
     grid_points: int = 241
-    interior: int = 2
+    interior: int | None = None
     max_dt: float = 0.004
     tolerance: float = 0.01
     max_iter: int = 1000
@@ -90,6 +99,33 @@ def _check_request(scene: Scene, mode: str, opts: PlanOptions) -> tuple[str, int
     return model, n, k1, k2
 
 
+@dataclass(frozen=True)
+class Problem:
+    """Eq 29 for one request, ready to bound and solve (shared by the planner and the benchmark)."""
+
+    scene: Scene
+    path: Path
+    model: str
+    setup: OcpSetup
+    coeffs: PathCoefficients
+    cones: list[FrictionCone]
+
+
+def _interior(opts: PlanOptions, n: int) -> int:
+    return opts.interior if opts.interior is not None else max(2, round(150 / n))
+
+
+def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
+    """Validate a request and tabulate its constraint coefficients (IK, reachability)."""
+    model, n, k1, k2 = _check_request(scene, mode, opts)
+    coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
+    setup = OcpSetup(
+        mode=mode, intervals=n, k1=k1, k2=k2, fp_min=scene.fp_min, fp_max=scene.fp_max,
+        u_max=scene.u_max, qd_max=scene.qd_max, interior=_interior(opts, n), max_iter=opts.max_iter,
+    )  # fmt: skip
+    return Problem(scene, path, model, setup, coeffs, friction_cones(scene, model))
+
+
 def plan_grasp(
     scene: Scene,
     path: Path,
@@ -114,16 +150,11 @@ def plan_grasp(
     """
     opts = options or PlanOptions()
     say = progress or (lambda _msg: None)
-    model, n, k1, k2 = _check_request(scene, mode, opts)
     t_start = time.perf_counter()
-    s_grid = np.linspace(0.0, 1.0, opts.grid_points)
-    coeffs = path_coefficients(scene, path, s_grid)
-    cones = friction_cones(scene, model)
-    setup = OcpSetup(
-        mode=mode, intervals=n, k1=k1, k2=k2, fp_min=scene.fp_min, fp_max=scene.fp_max,
-        u_max=scene.u_max, qd_max=scene.qd_max, interior=opts.interior, max_iter=opts.max_iter,
-    )  # fmt: skip
-    say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {s_grid.size} points ready")
+    prob = prepare(scene, path, mode, opts)
+    setup, coeffs, cones, model = prob.setup, prob.coeffs, prob.cones, prob.model
+    n = setup.intervals
+    say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {coeffs.s.size} points ready")
     bound = convex_bound(coeffs, cones, setup)
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
     ocp = ReducedOcp(coeffs, cones, setup)
@@ -172,7 +203,7 @@ def sample_plan(
     forces = grasp.contact_forces(scene, motion, f_p)
     q, qd = {}, {}
     for side, arm in arms(scene).items():
-        palm = kinematics.palm_motion(scene, side, motion)
+        palm = palm_motion(scene, side, motion)
         q0 = arm.ik_nearest(palm.T[0], scene.robot(side).home_q)
         q[side] = kinematics.track_ik(arm, palm.T, q0, s, side)
         qd[side] = np.stack([np.linalg.solve(arm.jacobian(qi), xi) for qi, xi in zip(q[side], palm.twist, strict=True)])

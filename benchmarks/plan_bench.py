@@ -1,0 +1,117 @@
+"""Planner benchmark (issue 4): the 4 motions × 2 f_p modes at default settings.
+
+Prints per problem: IPOPT iterations, build and solve wall time (median of --repeat runs),
+t_e, f_p statistics, t_e/t_lb, the worst fine-grid constraint ratio, the cold-start solve
+time and its ratio to the warm start, and the plain formulation (paper's: q in the state,
+RK4, node-only constraints, cold start) at twice our resolution with its objective ratio.
+
+    python benchmarks/plan_bench.py [--repeat 3] [--no-plain] [--convergence]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import statistics
+import time
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import casadi  # noqa: E402
+import numpy as np  # noqa: E402
+
+from dual_grasp.analysis.tables import summarize  # noqa: E402
+from dual_grasp.model.path import motion_path  # noqa: E402
+from dual_grasp.model.scene import load_scene  # noqa: E402
+from dual_grasp.planning.bound import cold_start, convex_bound, warm_start  # noqa: E402
+from dual_grasp.planning.ocp import ReducedOcp  # noqa: E402
+from dual_grasp.planning.plain import PlainOcp  # noqa: E402
+from dual_grasp.planning.planner import WARM_SLOWDOWN, PlanOptions, prepare, sample_plan  # noqa: E402
+
+MOTIONS = ("3d1", "3d2", "6d1", "6d2")
+MODES = ("constant", "variable")
+
+
+def machine() -> str:
+    """One line naming the machine and the library versions."""
+    return (
+        f"{platform.node()} {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
+        f"python {platform.python_version()}, casadi {casadi.__version__}, numpy {np.__version__}"
+    )
+
+
+def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None) -> dict[str, object]:
+    scene = load_scene()
+    path = motion_path(motion)
+    opts = PlanOptions(friction_model=friction)
+    prob = prepare(scene, path, mode, opts)
+    builds, bounds, solves, colds = [], [], [], []
+    for _ in range(repeat):
+        bound = convex_bound(prob.coeffs, prob.cones, prob.setup)
+        bounds.append(bound.wall_time_s)
+        ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup)
+        builds.append(ocp.build_time_s)
+        res = ocp.solve(warm_start(bound, prob.setup, WARM_SLOWDOWN))
+        solves.append(res.wall_time_s)
+    cold = None
+    for _ in range(repeat):
+        cold = ocp.solve(cold_start(prob.setup))
+        colds.append(cold.wall_time_s)
+    plan = sample_plan(scene, path, mode, prob.model, res, prob.setup, bound.t_lb, opts.max_dt, builds[-1])
+    row: dict[str, object] = {
+        "motion": motion, "mode": mode, "status": res.status, "iter": res.iterations,
+        "build": statistics.median(builds), "bound": statistics.median(bounds), "solve": statistics.median(solves),
+        "cold": statistics.median(colds), "cold_iter": cold.iterations if cold else 0,
+        "cold_obj": cold.objective if cold else float("nan"), "obj": res.objective,
+        "worst": max(plan.extras["recheck"].values()), "summary": summarize(plan),
+    }  # fmt: skip
+    if plain:
+        setup2 = dataclasses.replace(prob.setup, intervals=2 * prob.setup.intervals)
+        t0 = time.perf_counter()
+        p_ocp = PlainOcp(scene, path, prob.coeffs, prob.cones, setup2)
+        p_res = p_ocp.solve()
+        row.update(plain_obj=p_res.objective, plain_time=time.perf_counter() - t0, plain_status=p_res.status,
+                   plain_iter=p_res.iterations, plain_build=p_ocp.build_time_s)  # fmt: skip
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-plain", action="store_true", help="skip the plain formulation at 2N (slow)")
+    ap.add_argument("--friction", choices=("paper", "limit_surface"))
+    ap.add_argument("--motions", nargs="*", default=list(MOTIONS))
+    ap.add_argument("--convergence", action="store_true", help="objective and t_e against N for 6d1")
+    args = ap.parse_args()
+    print(machine())
+    print(f"default intervals N = {PlanOptions().intervals or 'planner default'}; median of {args.repeat} runs\n")
+    head = (f"{'motion':<6}{'mode':<9}{'iter':>5}{'build':>7}{'bound':>7}{'solve':>7}{'cold':>7}{'c/w':>6}"
+            f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}")  # fmt: skip
+    if not args.no_plain:
+        head += f"{'plain2N':>9}{'obj/pl':>8}{'pl s':>7}{'pl it':>6}"
+    print(head)
+    for motion in args.motions:
+        for mode in MODES:
+            r = bench(motion, mode, args.repeat, not args.no_plain, args.friction)
+            sm = r["summary"]
+            line = (f"{motion:<6}{mode:<9}{r['iter']:>5}{r['build']:7.2f}{r['bound']:7.2f}{r['solve']:7.2f}"
+                    f"{r['cold']:7.2f}{r['cold'] / r['solve']:6.2f}{sm.t_e:7.3f}{sm.fp_0:6.1f}{sm.fp_max:6.1f}"
+                    f"{sm.fp_med:6.1f}{sm.t_ratio:7.3f}{r['worst']:7.3f}{r['obj']:9.2f}")  # fmt: skip
+            if "plain_obj" in r:
+                ratio = r["obj"] / r["plain_obj"]
+                line += f"{r['plain_obj']:9.2f}{ratio:8.4f}{r['plain_time']:7.1f}{r['plain_iter']:>6}"
+            print(line + ("" if r["status"] == "Solve_Succeeded" else f"  [{r['status']}]"), flush=True)
+    if args.convergence:
+        from dual_grasp.planning import plan_grasp
+
+        print("\nresolution study (6d1, variable): N, t_e, objective, worst ratio, solve s")
+        for n in (30, 45, 60, 90, 120):
+            plan = plan_grasp(load_scene(), motion_path("6d1"), "variable", PlanOptions(intervals=n))
+            print(f"{n:>4}{plan.t_e:9.4f}{plan.objective:11.3f}{max(plan.extras['recheck'].values()):8.4f}"
+                  f"{plan.solver.wall_time_s:7.2f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

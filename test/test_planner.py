@@ -1,0 +1,162 @@
+"""Planner (issue 4): real IPOPT solves on small problems, re-checked on the fine grid."""
+
+from __future__ import annotations
+
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from dual_grasp.cli import main as cli_main
+from dual_grasp.errors import PhysicsError
+from dual_grasp.model import grasp
+from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.palms import palm_motion
+from dual_grasp.model.path import motion_path
+from dual_grasp.model.scene import load_scene
+from dual_grasp.planning import Plan, PlanOptions, plan_grasp
+from dual_grasp.planning.plain import dh_fk_casadi
+from dual_grasp.planning.trajectory import JerkProfile, uniform_grid
+
+N_SMALL = 24
+MOTION = "6d1"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene()
+
+
+@pytest.fixture(scope="module")
+def plans(scene) -> dict[str, Plan]:
+    path = motion_path(MOTION)
+    return {mode: plan_grasp(scene, path, mode, PlanOptions(intervals=N_SMALL)) for mode in ("constant", "variable")}
+
+
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_small_solve_converges_and_passes_recheck(plans, mode):
+    plan = plans[mode]
+    assert plan.solver.success and plan.solver.intervals == N_SMALL
+    assert max(plan.extras["recheck"].values()) <= 1.01
+    assert plan.dt <= 0.004 + 1e-12
+    s = plan.samples
+    assert s.s[0] == pytest.approx(0.0, abs=1e-9) and s.s[-1] == pytest.approx(1.0, abs=1e-6)
+    assert abs(s.sd[0]) < 1e-9 and abs(s.sd[-1]) < 1e-6
+
+
+def test_recheck_is_independent_of_the_ocp(plans, scene):
+    """The stored forces equal a fresh math-core evaluation of the sampled motion."""
+    plan = plans["variable"]
+    s = plan.samples
+    path = motion_path(MOTION)
+    forces = grasp.contact_forces(scene, path.motion(s.s, s.sd, s.sdd, s.sddd), s.f_p)
+    np.testing.assert_allclose(forces.f_left, s.f_left, atol=1e-9)
+    ratio = grasp.friction_ratio(forces, scene, "limit_surface")
+    assert ratio.max() <= 1.01
+    assert ratio.max() > 0.9, "a time-optimal plan should use the friction cone"
+
+
+def test_joint_trajectory_is_consistent_with_kinematics(plans, scene):
+    """q(t) reproduces the palm pose, and q̇ integrates to q (eq 30b-c)."""
+    plan = plans["variable"]
+    s = plan.samples
+    arm = Arm.from_setup(scene.robot("left"))
+    path = motion_path(MOTION)
+    palm = palm_motion(scene, "left", path.motion(s.s, s.sd, s.sdd))
+    for i in range(0, len(s), 97):
+        np.testing.assert_allclose(arm.fk(s.q_left[i]), palm.T[i], atol=1e-8)
+    q_int = s.q_left[0] + np.cumsum((s.qd_left[1:] + s.qd_left[:-1]) / 2 * np.diff(s.t)[:, None], axis=0)
+    np.testing.assert_allclose(q_int, s.q_left[1:], atol=2e-3)
+
+
+def test_constant_mode_keeps_f_p_constant(plans):
+    f = plans["constant"].samples.f_p
+    assert np.ptp(f) < 1e-9
+
+
+def test_variable_mode_uses_its_freedom(plans):
+    """Variable f_p costs no more than constant f_p (it contains it) and varies."""
+    assert plans["variable"].objective <= plans["constant"].objective * (1 + 1e-3)
+    assert np.ptp(plans["variable"].samples.f_p) > 0.5
+
+
+def test_lower_bound_is_below_t_e(plans):
+    for plan in plans.values():
+        assert 0 < plan.solver.t_lb < plan.t_e
+
+
+def test_f_p_starts_above_the_static_minimum(plans, scene):
+    for plan in plans.values():
+        assert plan.samples.f_p[0] >= grasp.static_fp_min(scene, "limit_surface") * 0.99
+
+
+def test_fp_max_just_above_static_minimum_still_solves_and_uses_it(scene):
+    fp_static = grasp.static_fp_min(scene, "limit_surface")
+    tight = scene.with_overrides(fp_max=fp_static * 1.05)
+    plan = plan_grasp(tight, motion_path("3d1"), "constant", PlanOptions(intervals=N_SMALL))
+    assert plan.samples.f_p.max() == pytest.approx(tight.fp_max, rel=2e-3)
+    assert max(plan.extras["recheck"].values()) <= 1.01
+
+
+def test_tighter_joint_limits_give_a_longer_motion(scene, plans):
+    slow = scene.with_overrides(qd_max=scene.qd_max * 0.6)
+    plan = plan_grasp(slow, motion_path(MOTION), "constant", PlanOptions(intervals=N_SMALL))
+    assert plan.t_e > plans["constant"].t_e * 1.05
+    assert plan.extras["recheck"]["left joint speed"] <= 1.01
+
+
+def test_fp_max_below_static_minimum_is_a_physics_error(scene):
+    low = scene.with_overrides(fp_max=15.0)
+    with pytest.raises(PhysicsError, match=r"needs f_p ≥ 27\.9 N .*20\.7 N.*fp_max = 15 N"):
+        plan_grasp(low, motion_path(MOTION), "variable", PlanOptions(intervals=N_SMALL))
+
+
+def test_cli_plan_writes_a_valid_plan(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert cli_main(["plan", "--motion", "3d1", "--fp-mode", "constant", "--intervals", str(N_SMALL),
+                     "--out", str(out), "--plots", str(tmp_path)]) == 0  # fmt: skip
+    text = capsys.readouterr().out
+    assert "Tables 1 and 2" in text and "3d1" in text
+    plan = Plan.read_json(out)
+    assert json.loads(out.read_text())["schema"] == "dual_grasp.plan/1"
+    assert plan.fp_mode == "constant" and len(list(tmp_path.glob("*.png"))) == 3
+
+
+def test_cli_bad_input_exits_2_without_plan(tmp_path, capsys):
+    scene_file = tmp_path / "scene.yaml"
+    from dual_grasp.resources import config_path
+
+    scene_file.write_text(config_path("scene.yaml").read_text().replace("fp_max: 50.0", "fp_max: 15.0"))
+    out = tmp_path / "plan.json"
+    code = cli_main(["plan", "--motion", MOTION, "--scene", str(scene_file), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and not out.exists()
+    assert len(err) == 1 and "fp_max = 15 N" in err[0]
+
+
+def test_jerk_profile_sampling_is_exact():
+    rng = np.random.default_rng(0)
+    prof = JerkProfile(t_e=2.0, x0=np.array([[0.0, 20.0], [0.0, 0.0], [0.0, 0.0]]), u=rng.uniform(-5, 5, (10, 2)))
+    nodes = prof.nodes()
+    x, _ = prof.sample(np.linspace(0, 2, 11))
+    np.testing.assert_allclose(x, nodes, atol=1e-12)
+    t = uniform_grid(2.0, 0.004)
+    assert np.diff(t).max() <= 0.004 + 1e-12 and t[-1] == 2.0
+    xs, _ = prof.sample(t)
+    # σ̇ is the derivative of σ: compare with central differences on the fine grid.
+    np.testing.assert_allclose(np.gradient(xs[:, 0, :], t, axis=0)[5:-5], xs[5:-5, 1, :], atol=1e-3)
+
+
+def test_symbolic_dh_kinematics_of_the_plain_formulation_matches_pinocchio(scene):
+    rng = np.random.default_rng(1)
+    for side in ("left", "right"):
+        arm = Arm.from_setup(scene.robot(side))
+        q = ca.SX.sym("q", 6)
+        T, J = dh_fk_casadi(q, scene.robot(side).base, scene.robot(side).tool)
+        f = ca.Function("fk", [q], [T, J])
+        for _ in range(3):
+            qi = rng.uniform(-np.pi, np.pi, 6)
+            Ts, Js = (np.asarray(v) for v in f(qi))
+            np.testing.assert_allclose(Ts, arm.fk(qi), atol=1e-10)
+            np.testing.assert_allclose(Js, arm.jacobian(qi), atol=1e-10)

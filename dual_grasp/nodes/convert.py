@@ -1,0 +1,403 @@
+"""Plan ⇄ ``dual_grasp_msgs/GraspPlan``: a lossless translation, nothing else.
+
+Every sample array and parameter survives ``msg_to_plan(plan_to_msg(plan, stamp))``
+bit for bit; the robot frames (4×4 → Pose → 4×4) to rounding (~1e-16). Orientations of
+the object are sent as quaternions for ROS consumers *and* as the XYZ Euler angles
+θ the plan holds, because a quaternion does not give back the Euler branch.
+
+Validation of a received message is that of plan.json (:meth:`Plan.from_dict`, which
+runs :func:`dual_grasp.planning.plan.parse_samples`); its field names are translated
+to the message's, so a ConfigError says which message field is wrong.
+
+Float64 sequences go through ``array.array``/``numpy`` buffers; only the per-sample
+messages (Pose, Twist, Accel, JointTrajectoryPoint) are built one by one, with
+slot-filling constructors (a 2000-sample plan converts in ~10-20 ms).
+"""
+
+from __future__ import annotations
+
+import array
+import contextlib
+import gc
+import json
+import math
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import yaml
+from builtin_interfaces.msg import Duration, Time
+from dual_grasp_msgs.msg import GraspPlan
+from geometry_msgs.msg import Accel, Point, Pose, Quaternion, Twist, Vector3
+from scipy.spatial.transform import Rotation
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from dual_grasp.errors import ConfigError
+from dual_grasp.model.kinematics import UR10E_JOINT_NAMES
+from dual_grasp.model.path import rot_xyz
+from dual_grasp.planning.plan import SCHEMA, SIDES, Plan
+
+FRAME_ID = "world"  # F_0
+
+# plan.json key → GraspPlan field, for error messages about a received message.
+_MSG_FIELD = {
+    "samples.t": "time_from_start", "samples.r": "object_poses", "samples.rd": "object_twists.linear",
+    "samples.omega": "object_twists.angular", "samples.rdd": "object_accels.linear",
+    "samples.omegad": "object_accels.angular", "samples.q_left": "left_trajectory.points.positions",
+    "samples.qd_left": "left_trajectory.points.velocities", "samples.q_right": "right_trajectory.points.positions",
+    "samples.qd_right": "right_trajectory.points.velocities", "samples.t_left_N": "t_left_n",
+    "samples.t_right_N": "t_right_n", "params.R_bl": "r_bl", "params.friction_model": "friction_model",
+    "solver": "solver_*", "path": "path_yaml",
+}  # fmt: skip
+_SCALARS = ("s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd")
+
+# Per-sample messages are built by filling their slots: rosidl_generator_py messages (Jazzy)
+# keep field <name> in slot _<name> next to _check_fields, and their __init__ builds
+# throw-away defaults for every field and imports inside each call, which makes a 2000-sample
+# plan (26 000 small messages) ~6x slower. The layout is checked once, here.
+_LAYOUT = {
+    Point: ("x", "y", "z"), Quaternion: ("x", "y", "z", "w"), Pose: ("position", "orientation"),
+    Vector3: ("x", "y", "z"), Twist: ("linear", "angular"), Accel: ("linear", "angular"),
+    Duration: ("sec", "nanosec"),
+    JointTrajectoryPoint: ("positions", "velocities", "accelerations", "effort", "time_from_start"),
+}  # fmt: skip
+for _cls, _fields in _LAYOUT.items():
+    if list(_cls.__slots__) != [*(f"_{f}" for f in _fields), "_check_fields"]:
+        raise ImportError(f"{_cls.__name__}: unexpected rosidl message layout {_cls.__slots__}; "
+                          "dual_grasp.nodes.convert supports the ROS 2 Jazzy generator")  # fmt: skip
+_new = object.__new__
+
+
+def _point(x: float, y: float, z: float) -> Point:
+    m = _new(Point)
+    m._x, m._y, m._z, m._check_fields = x, y, z, False
+    return m
+
+
+def _vector3(x: float, y: float, z: float) -> Vector3:
+    m = _new(Vector3)
+    m._x, m._y, m._z, m._check_fields = x, y, z, False
+    return m
+
+
+def _pose_msg(x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float) -> Pose:
+    q = _new(Quaternion)
+    q._x, q._y, q._z, q._w, q._check_fields = qx, qy, qz, qw, False
+    m = _new(Pose)
+    m._position, m._orientation, m._check_fields = _point(x, y, z), q, False
+    return m
+
+
+def _twist(linear: Vector3, angular: Vector3) -> Twist:
+    m = _new(Twist)
+    m._linear, m._angular, m._check_fields = linear, angular, False
+    return m
+
+
+def _accel(linear: Vector3, angular: Vector3) -> Accel:
+    m = _new(Accel)
+    m._linear, m._angular, m._check_fields = linear, angular, False
+    return m
+
+
+def _trajectory_point(positions: list[float], velocities: list[float], sec: int, nanosec: int) -> JointTrajectoryPoint:
+    d = _new(Duration)
+    d._sec, d._nanosec, d._check_fields = sec, nanosec, False
+    m = _new(JointTrajectoryPoint)
+    m._positions, m._velocities = array.array("d", positions), array.array("d", velocities)
+    m._accelerations, m._effort, m._time_from_start, m._check_fields = array.array("d"), array.array("d"), d, False
+    return m
+
+
+def joint_names(side: str) -> list[str]:
+    """UR joint names of one robot, prefixed ``<side>_`` (DESIGN.md, ROS interfaces)."""
+    return [f"{side}_{name}" for name in UR10E_JOINT_NAMES]
+
+
+def plan_to_msg(plan: Plan, stamp: Time) -> GraspPlan:
+    """Translate a plan into a GraspPlan message.
+
+    Parameters
+    ----------
+    plan:
+        The plan (n samples).
+    stamp:
+        Time at which s = 0 is executed; becomes ``header.stamp`` of the plan and of both
+        joint trajectories.
+
+    Returns
+    -------
+    GraspPlan
+        Sample arrays of n entries (3n for ``theta``, ``f_left``, ``f_right``).
+    """
+    p, smp, solver = plan.params, plan.samples, plan.solver
+    msg = GraspPlan()
+    msg.header.stamp = stamp
+    msg.header.frame_id = FRAME_ID
+    msg.motion = plan.motion
+    msg.fp_mode = plan.fp_mode
+    msg.friction_model = p.friction_model
+    msg.t_e = float(plan.t_e)
+    msg.objective = float(plan.objective)
+
+    msg.solver_name = solver.name
+    msg.solver_status = solver.status
+    msg.solver_success = bool(solver.success)
+    msg.iterations = int(solver.iterations)
+    msg.solve_time = float(solver.wall_time_s)
+    msg.build_time = float(solver.build_time_s)
+    msg.intervals = int(solver.intervals)
+    msg.t_lb = math.nan if solver.t_lb is None else float(solver.t_lb)
+
+    for name in ("mass", "mu", "mu_star", "contact_radius", "width", "e_x", "e_y", "fp_min", "fp_max",
+                 "k1", "k2", "g"):
+        setattr(msg, name, float(getattr(p, name)))
+    msg.inertia = _f64(p.inertia, 9)
+    msg.r_bl = _f64(p.R_bl, 9)
+    msg.qd_max = _f64(p.qd_max, 6)
+    msg.u_max = _f64(p.u_max, 2)
+
+    msg.left_base = _pose(plan.robots["left"].base)
+    msg.left_tool = _pose(plan.robots["left"].tool)
+    msg.right_base = _pose(plan.robots["right"].base)
+    msg.right_tool = _pose(plan.robots["right"].tool)
+
+    msg.path_yaml = yaml.safe_dump(_plain(plan.path), sort_keys=False)
+    msg.extras_json = json.dumps(_plain(plan.extras)) if plan.extras else ""
+
+    msg.time_from_start = _seq(smp.t)
+    for name in _SCALARS:
+        setattr(msg, name, _seq(getattr(smp, name)))
+    with _gc_paused():
+        _fill_per_sample(msg, plan, stamp)
+    msg.theta = _seq(smp.theta)
+    msg.f_left = _seq(smp.f_left)
+    msg.f_right = _seq(smp.f_right)
+    msg.t_left_n = _seq(smp.t_left_N)
+    msg.t_right_n = _seq(smp.t_right_N)
+    return msg
+
+
+def _fill_per_sample(msg: GraspPlan, plan: Plan, stamp: Time) -> None:
+    """The per-sample message arrays: object poses/twists/accelerations, joint trajectories."""
+    smp = plan.samples
+    quats = Rotation.from_matrix(rot_xyz(smp.theta)).as_quat()  # (n, 4) x y z w
+    msg.object_poses = [
+        _pose_msg(x, y, z, qx, qy, qz, qw)
+        for (x, y, z), (qx, qy, qz, qw) in zip(smp.r.tolist(), quats.tolist(), strict=True)
+    ]
+    msg.object_twists = _vector_pairs(_twist, smp.rd, smp.omega)
+    msg.object_accels = _vector_pairs(_accel, smp.rdd, smp.omegad)
+    durations = _durations(smp.t)
+    msg.left_trajectory = _trajectory("left", stamp, smp.q_left, smp.qd_left, durations)
+    msg.right_trajectory = _trajectory("right", stamp, smp.q_right, smp.qd_right, durations)
+
+
+@contextlib.contextmanager
+def _gc_paused() -> Iterator[None]:
+    """No cyclic garbage collection while tens of thousands of small messages are created.
+
+    Those allocations would trigger full collections of the whole process (~0.1 s in a
+    node that has imported casadi and scipy); the messages hold no reference cycles.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def msg_to_plan(msg: GraspPlan) -> Plan:
+    """Translate a GraspPlan message back into a validated plan.
+
+    Raises
+    ------
+    ConfigError
+        Naming the GraspPlan field that is malformed: arrays of different lengths, a
+        flattened array whose length is not 3n, non-monotone or non-uniform time, NaN,
+        unknown fp_mode/friction_model, unparsable path_yaml/extras_json.
+    """
+    with _gc_paused():
+        samples = _read_samples(msg)
+
+    try:
+        path = yaml.safe_load(msg.path_yaml)
+    except yaml.YAMLError as exc:
+        raise ConfigError("path_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
+    try:
+        extras = json.loads(msg.extras_json) if msg.extras_json else {}
+    except json.JSONDecodeError as exc:
+        raise ConfigError("extras_json", f"not valid JSON ({exc})") from None
+    if not isinstance(extras, dict):
+        raise ConfigError("extras_json", "must be a JSON object")
+
+    d = {
+        "schema": SCHEMA,
+        "motion": msg.motion,
+        "fp_mode": msg.fp_mode,
+        "t_e": msg.t_e,
+        "objective": msg.objective,
+        "solver": {
+            "name": msg.solver_name, "status": msg.solver_status, "success": msg.solver_success,
+            "iterations": msg.iterations, "wall_time_s": msg.solve_time, "intervals": msg.intervals,
+            "build_time_s": msg.build_time, "t_lb": None if math.isnan(msg.t_lb) else msg.t_lb,
+        },
+        "params": {
+            "mass": msg.mass, "inertia": _arr(msg.inertia).reshape(3, 3), "mu": msg.mu, "mu_star": msg.mu_star,
+            "contact_radius": msg.contact_radius, "width": msg.width, "e_x": msg.e_x, "e_y": msg.e_y,
+            "R_bl": _arr(msg.r_bl).reshape(3, 3), "fp_min": msg.fp_min, "fp_max": msg.fp_max,
+            "qd_max": _arr(msg.qd_max), "u_max": _arr(msg.u_max), "k1": msg.k1, "k2": msg.k2, "g": msg.g,
+            "friction_model": msg.friction_model,
+        },
+        "robots": {
+            side: {key: _matrix(getattr(msg, f"{side}_{key}"), f"{side}_{key}") for key in ("base", "tool")}
+            for side in SIDES
+        },
+        "path": path,
+        "samples": samples,
+        "extras": extras,
+    }  # fmt: skip
+    try:
+        return Plan.from_dict(d, "GraspPlan")
+    except ConfigError as exc:
+        raise _in_msg_terms(exc) from None
+
+
+def _read_samples(msg: GraspPlan) -> dict[str, np.ndarray]:
+    """The plan.json ``samples`` arrays of a message (shapes checked later by parse_samples)."""
+    n = len(msg.time_from_start)
+    samples: dict[str, np.ndarray] = {"t": _arr(msg.time_from_start)}
+    for name in _SCALARS:
+        samples[name] = _arr(getattr(msg, name))
+    samples["r"] = np.array([(q.position.x, q.position.y, q.position.z) for q in msg.object_poses]).reshape(-1, 3)
+    samples["rd"], samples["omega"] = _unpack_pairs(msg.object_twists)
+    samples["rdd"], samples["omegad"] = _unpack_pairs(msg.object_accels)
+    samples["theta"] = _rows(msg.theta, 3, "theta", n)
+    for side in SIDES:
+        traj: JointTrajectory = getattr(msg, f"{side}_trajectory")
+        if len(traj.joint_names) != 6:
+            raise ConfigError(f"{side}_trajectory.joint_names", f"must name 6 joints, got {len(traj.joint_names)}")
+        samples[f"q_{side}"] = _points(traj.points, "positions", f"{side}_trajectory.points")
+        samples[f"qd_{side}"] = _points(traj.points, "velocities", f"{side}_trajectory.points")
+    samples["f_left"] = _rows(msg.f_left, 3, "f_left", n)
+    samples["f_right"] = _rows(msg.f_right, 3, "f_right", n)
+    samples["t_left_N"] = _arr(msg.t_left_n)
+    samples["t_right_N"] = _arr(msg.t_right_n)
+    return samples
+
+
+# ----------------------------------------------------------------------------- helpers
+def _f64(a: np.ndarray, size: int) -> np.ndarray:
+    """A fresh float64 copy of ``a``, flattened row-major, for a fixed-size array field."""
+    return np.array(a, dtype=np.float64).reshape(size)
+
+
+def _seq(a: np.ndarray) -> array.array:
+    """A float64[] sequence field from an array of any shape (flattened row-major), via its buffer."""
+    return array.array("d", np.ascontiguousarray(a, dtype=np.float64).tobytes())
+
+
+def _arr(seq: Any) -> np.ndarray:
+    """A float64 numpy copy of a sequence field (``array.array`` buffer or fixed-size ndarray)."""
+    return np.array(seq, dtype=np.float64)
+
+
+def _rows(seq: Any, width: int, field: str, n: int) -> np.ndarray:
+    a = _arr(seq)
+    if a.size != width * n:
+        raise ConfigError(field, f"has {a.size} entries, expected {width}·n = {width * n} (n = len(time_from_start))")
+    return a.reshape(n, width)
+
+
+def _vector_pairs(
+    make: Callable[[Vector3, Vector3], Twist | Accel], linear: np.ndarray, angular: np.ndarray
+) -> list[Any]:
+    """Twist or Accel messages (``make`` = their constructor) from (n, 3) linear and angular parts."""
+    return [
+        make(_vector3(a, b, c), _vector3(d, e, f))
+        for (a, b, c), (d, e, f) in zip(linear.tolist(), angular.tolist(), strict=True)
+    ]
+
+
+def _unpack_pairs(items: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    rows = np.array(
+        [(v.linear.x, v.linear.y, v.linear.z, v.angular.x, v.angular.y, v.angular.z) for v in items]
+    ).reshape(-1, 6)
+    return rows[:, :3], rows[:, 3:]
+
+
+def _durations(t: np.ndarray) -> list[tuple[int, int]]:
+    """(sec, nanosec) of each sample time, rounded to the nanosecond."""
+    ns = np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+    sec, nsec = np.divmod(ns, 1_000_000_000)
+    return list(zip(sec.tolist(), nsec.tolist(), strict=True))
+
+
+def _trajectory(
+    side: str, stamp: Time, q: np.ndarray, qd: np.ndarray, durations: list[tuple[int, int]]
+) -> JointTrajectory:
+    traj = JointTrajectory()
+    traj.header.stamp = stamp
+    traj.header.frame_id = FRAME_ID
+    traj.joint_names = joint_names(side)
+    traj.points = [
+        _trajectory_point(pos, vel, sec, nsec)
+        for pos, vel, (sec, nsec) in zip(q.tolist(), qd.tolist(), durations, strict=True)
+    ]
+    return traj
+
+
+def _points(points: list[JointTrajectoryPoint], attr: str, field: str) -> np.ndarray:
+    seqs = [getattr(p, attr) for p in points]
+    bad = next((i for i, s in enumerate(seqs) if len(s) != 6), None)
+    if bad is not None:
+        raise ConfigError(f"{field}[{bad}].{attr}", f"must hold 6 joint values, got {len(seqs[bad])}")
+    flat = np.frombuffer(b"".join(s.tobytes() for s in seqs), dtype=np.float64) if seqs else np.empty(0)
+    return flat.reshape(-1, 6)
+
+
+def _pose(T: np.ndarray) -> Pose:
+    """A (4, 4) homogeneous transform as a Pose."""
+    x, y, z = np.asarray(T, dtype=float)[:3, 3].tolist()
+    qx, qy, qz, qw = Rotation.from_matrix(np.asarray(T, dtype=float)[:3, :3]).as_quat().tolist()
+    return Pose(position=Point(x=x, y=y, z=z), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+
+def _matrix(p: Pose, field: str) -> np.ndarray:
+    """A Pose as a (4, 4) homogeneous transform."""
+    q = p.orientation
+    quat = np.array([q.x, q.y, q.z, q.w])
+    if not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+        raise ConfigError(f"{field}.orientation", "must be a finite, non-zero quaternion")
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(quat).as_matrix()
+    T[:3, 3] = (p.position.x, p.position.y, p.position.z)
+    return T
+
+
+def _plain(x: Any) -> Any:
+    """``x`` with numpy arrays/scalars replaced by lists/floats (for YAML and JSON)."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    return x
+
+
+def _in_msg_terms(exc: ConfigError) -> ConfigError:
+    """The same error with plan.json key names replaced by GraspPlan field names."""
+    reason = str(exc)[len(exc.field) + 2 :]
+    key = exc.field
+    field = _MSG_FIELD.get(key)
+    if field is None and key.startswith("robots."):
+        _, side, which = key.split(".", 2)
+        field = f"{side}_{which}"
+    if field is None:
+        field = key.split(".", 1)[1].lower() if key.startswith(("samples.", "params.")) else key
+    return ConfigError(field, reason)

@@ -29,6 +29,7 @@ setup(
         "console_scripts": [
             "dual-grasp = dual_grasp.cli:main",
             "planner_node = dual_grasp.nodes.planner_node:main",
+            "recorder_node = dual_grasp.nodes.recorder_node:main",
         ],
     },
 )

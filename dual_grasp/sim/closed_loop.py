@@ -38,6 +38,7 @@ class ClosedLoopResult:
     s : (k,) path parameter executed (left controller).
     state : (k, 2) controller states [left, right] (``State`` values).
     f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor.
+    f_n_true : (k, 2) N, ground-truth pushing normal force of each contact (simulator contact wrench).
     f_n_plan : (k, 2) N, planned pushing normal force |f_N| at the executed s.
     f_p_est : (k,) N, internal force estimated by the left controller (eq 9).
     slip : (k, 2, 2) true slip since release [side, (mm, deg)], contact-vs-box.
@@ -54,6 +55,7 @@ class ClosedLoopResult:
     s: np.ndarray
     state: np.ndarray
     f_n: np.ndarray
+    f_n_true: np.ndarray
     f_n_plan: np.ndarray
     f_p_est: np.ndarray
     slip: np.ndarray
@@ -115,6 +117,7 @@ def run_closed_loop(
     state = np.zeros((steps, 2), dtype=int)
     f_n = np.zeros((steps, 2))
     f_n_plan = np.zeros((steps, 2))
+    f_n_true = np.zeros((steps, 2))
     f_p_est = np.zeros(steps)
     slip = np.zeros((steps, 2, 2))
     palm = np.zeros((steps, 2, 2))
@@ -156,6 +159,7 @@ def run_closed_loop(
             cw = readings.contact_wrench[side]
             fl = R_0l.T @ cw[:3]
             fn = sign * fl[2]
+            f_n_true[k, j] = fn
             ft = math.hypot(fl[0], fl[1])
             tn = float(R_0l[:, 2] @ cw[3:])
             sliding[k, j] = ft / (mu * fn) if fn > 1e-9 else math.inf
@@ -167,8 +171,8 @@ def run_closed_loop(
                 d_R = palm_ref[side][:3, :3].T @ rel[:3, :3]
                 ang = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(d_R) - 1.0))))
                 palm[k, j] = (np.linalg.norm(rel[:3, 3] - palm_ref[side][:3, 3]) * 1e3, math.degrees(ang))
-    res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_plan=f_n_plan,
-                           f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
+    res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
+                           f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, metrics={})
     return dataclasses.replace(res, metrics=metrics(res))
 
@@ -180,9 +184,11 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     -------
     dict with ``slip_mm``, ``slip_deg`` (max true slip over both palms after release),
     ``palm_mm``, ``palm_deg`` (max palm-vs-box motion), ``eps_max_left/right`` and
-    ``eps_med_left/right`` (%, eqs 36-38 over the execution s ∈ [0, 1], F/T-measured |f_N| against
-    the plan's), ``inside_cone`` (1.0 if the true-μ sliding ratio < 1 at every held sample),
-    ``max_sliding_ratio``, ``max_coupled_ratio``, ``dropped`` (1.0 if the box fell > 10 mm).
+    ``eps_med_left/right`` (%, eqs 36-38 over the execution s ∈ [0, 1], the contact's |f_N| measured
+    by the simulator against the plan's), ``eps_ft_max/med_left/right`` (the same from the F/T
+    sensors, which also feel the inertia of palm and pad, like the paper's), ``inside_cone`` (1.0 if
+    the true-μ sliding ratio < 1 at every held sample),
+    ``max_sliding_ratio``, ``max_coupled_ratio``, ``aborted`` (1.0 if a controller aborted).
     """
     held = res.t > res.t_start
     run = held & (res.t <= res.t_start + res.t_e)
@@ -193,10 +199,10 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
         "palm_deg": float(res.palm_motion[:, :, 1].max()),
     }
     for j, side in enumerate(SIDES):
-        exp = res.f_n[run, j]
         mod = res.f_n_plan[run, j]
-        out[f"eps_max_{side}"] = float((exp.max() - mod.max()) / mod.max() * 100.0)  # eq 36
-        out[f"eps_med_{side}"] = float((exp.mean() - mod.mean()) / mod.mean() * 100.0)  # eqs 37-38
+        for tag, exp in (("", res.f_n_true[run, j]), ("ft_", res.f_n[run, j])):
+            out[f"eps_{tag}max_{side}"] = float((exp.max() - mod.max()) / mod.max() * 100.0)  # eq 36
+            out[f"eps_{tag}med_{side}"] = float((exp.mean() - mod.mean()) / mod.mean() * 100.0)  # eqs 37-38
     out["max_sliding_ratio"] = float(res.sliding_ratio[held].max())
     out["max_coupled_ratio"] = float(res.coupled_ratio[held].max())
     out["inside_cone"] = float(out["max_sliding_ratio"] < 1.0)

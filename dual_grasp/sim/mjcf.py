@@ -46,7 +46,7 @@ class SimParams:
     contact_solref, contact_solimp : MuJoCo contact softness of the palm-box pairs.
     impratio, noslip_iterations, noslip_tolerance, solver_iterations, solver_tolerance : solver options.
     support_solref : weld softness of the box support.
-    palm_mass : kg, mass of each palm disc (on the F/T sensor body).
+    palm_mass : kg, mass of each palm disc (a 3D-printed flange, on the F/T sensor body).
     """
 
     timestep: float = 0.002
@@ -71,7 +71,7 @@ class SimParams:
     solver_iterations: int = 100
     solver_tolerance: float = 1e-10
     support_solref: tuple[float, float] = (0.005, 1.0)
-    palm_mass: float = 0.3
+    palm_mass: float = 0.1
 
 
 def _vec(v: Sequence[float] | np.ndarray) -> str:

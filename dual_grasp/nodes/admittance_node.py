@@ -1,0 +1,177 @@
+"""admittance_node: one robot's admittance controller (paper §4) on the UR ROS 2 driver topics.
+
+Subscribes ``/dual_grasp/plan`` (transient-local), ``/<side>/joint_states`` and both
+``/<side>/force_torque_sensor_broadcaster/wrench``; publishes
+``/<side>/forward_velocity_controller/commands`` (Float64MultiArray, 6 joint velocities) and
+``/<side>/admittance/state`` (dual_grasp_msgs/AdmittanceState). All math is
+:class:`dual_grasp.control.AdmittanceController`; this node converts messages only.
+
+On a real UR10e activate the driver's ``forward_velocity_controller`` (and deactivate the
+trajectory controller); set the payload (palm) and TCP (palm contact centre) on the robot so the
+F/T wrench is payload-compensated and expressed about the palm centre. ``wrench_sign`` converts a
+driver that publishes the wrench the tool exerts on the environment (−1) to this node's
+convention, the environment on the tool (+1, docs/sim.md).
+
+Parameters: ``side`` ('left' | 'right'), ``scene_file`` ('' = shipped), ``gains_file``
+('' = shipped config/admittance.yaml), ``rate`` (Hz, 500), ``trigger`` ('timer' | 'joint_states':
+step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (+1 | −1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from dual_grasp_msgs.msg import AdmittanceState, GraspPlan
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from dual_grasp.control import AdmittanceController, State, load_gains
+from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.nodes._runner import run_node
+from dual_grasp.nodes.convert import joint_names, msg_to_plan
+from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class AdmittanceNode(Node):
+    """Thin ROS adapter around one :class:`AdmittanceController`."""
+
+    def __init__(self, parameter_overrides: list[Parameter] | None = None) -> None:
+        super().__init__("admittance_node", parameter_overrides=parameter_overrides)
+        side = self.declare_parameter("side", "left").value
+        if side not in SIDES:
+            raise ConfigError("side", f"must be 'left' or 'right', got {side!r}")
+        scene_file = self.declare_parameter("scene_file", "").value
+        gains_file = self.declare_parameter("gains_file", "").value
+        rate = float(self.declare_parameter("rate", 500.0).value)
+        trigger = self.declare_parameter("trigger", "timer").value
+        self.wrench_sign = float(self.declare_parameter("wrench_sign", 1.0).value)
+        if trigger not in ("timer", "joint_states"):
+            raise ConfigError("trigger", f"must be 'timer' or 'joint_states', got {trigger!r}")
+        if not rate > 0:
+            raise ConfigError("rate", f"must be > 0 Hz, got {rate}")
+        if self.wrench_sign not in (1.0, -1.0):
+            raise ConfigError("wrench_sign", f"must be +1 or -1, got {self.wrench_sign}")
+        self.side = side
+        scene = load_scene(scene_file or None)
+        self.ctrl = AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)),
+                                         load_gains(gains_file or None))
+        self.dt = 1.0 / rate
+        self._names = joint_names(side)
+        self._q: np.ndarray | None = None
+        self._t_q = -np.inf
+        self._wrench = {s: np.full(6, np.nan) for s in SIDES}
+        self._t_w = {s: -np.inf for s in SIDES}
+        self._t_stepped = -np.inf
+        self.pub_cmd = self.create_publisher(Float64MultiArray, f"/{side}/forward_velocity_controller/commands", 10)
+        self.pub_state = self.create_publisher(AdmittanceState, f"/{side}/admittance/state", 10)
+        self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
+        self.create_subscription(JointState, f"/{side}/joint_states", self._on_joints, qos_profile_sensor_data)
+        for s in SIDES:
+            self.create_subscription(WrenchStamped, f"/{s}/force_torque_sensor_broadcaster/wrench",
+                                     lambda msg, s=s: self._on_wrench(s, msg), qos_profile_sensor_data)
+        self._step_on_joints = trigger == "joint_states"
+        if not self._step_on_joints:
+            self.create_timer(self.dt, self._on_timer)
+        self._cmd = Float64MultiArray()
+        self._state = AdmittanceState()
+        self._state.side = side
+        self._state.header.frame_id = "world"
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_plan(self, msg: GraspPlan) -> None:
+        try:
+            plan = msg_to_plan(msg)
+        except DualGraspError as exc:
+            self.get_logger().error(f"plan rejected, previous plan kept: {exc}")
+            return
+        self.ctrl.load_plan(plan, _seconds(msg.header.stamp))
+        self.get_logger().info(f"plan {plan.motion!r} loaded, s = 0 at t = {_seconds(msg.header.stamp):.3f} s")
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            idx = [list(msg.name).index(n) for n in self._names]
+            self._q = np.array([msg.position[i] for i in idx])
+        except (ValueError, IndexError):
+            self._q = np.full(6, np.nan)
+        if self._step_on_joints:  # lockstep: the simulator's stamps are the clock
+            self._t_q = _seconds(msg.header.stamp)
+            self._step_if_complete()
+        else:
+            self._t_q = self._now()
+
+    def _on_wrench(self, side: str, msg: WrenchStamped) -> None:
+        f, t = msg.wrench.force, msg.wrench.torque
+        self._wrench[side] = self.wrench_sign * np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+        if self._step_on_joints:
+            self._t_w[side] = _seconds(msg.header.stamp)
+            self._step_if_complete()
+        else:
+            self._t_w[side] = self._now()
+
+    def _step_if_complete(self) -> None:
+        """Lockstep: step once per simulator step, when its joint state and both wrenches are in."""
+        t = self._t_q
+        if t != self._t_stepped and self._t_w["left"] == t and self._t_w["right"] == t:
+            self._t_stepped = t
+            self._on_timer(t)
+
+    def _on_timer(self, t: float | None = None) -> None:
+        t = self._now() if t is None else t
+        q = self._q if self._q is not None else np.full(6, np.nan)
+        cmd = self.ctrl.step(t, q, self._wrench["left"], self._wrench["right"], None,
+                             (self._t_q, self._t_w["left"], self._t_w["right"]))
+        self._cmd.data = [float(x) for x in cmd.qd]
+        self.pub_cmd.publish(self._cmd)
+        st = self._state
+        st.header.stamp = self.get_clock().now().to_msg()
+        st.state = int(cmd.state)
+        st.state_name = State(cmd.state).name
+        st.reason = cmd.reason
+        st.commanded_qd = self._cmd.data
+        d = cmd.diagnostics
+        if d is not None:
+            st.s = float(d.s)
+            st.f_p_desired = float(d.f_p_desired)
+            st.f_p_estimated = float(d.f_p_estimated)
+            _wrench(st.internal_wrench_desired, d.h_pd)
+            _wrench(st.internal_wrench_estimated, d.h_p)
+            st.f_n_left = float(d.f_n_left)
+            st.f_n_right = float(d.f_n_right)
+            _vec(st.pose_offset_position, d.pose_offset_position)
+            _vec(st.pose_offset_rotation, d.pose_offset_rotation)
+            _vec(st.commanded_twist.linear, d.commanded_twist[:3])
+            _vec(st.commanded_twist.angular, d.commanded_twist[3:])
+            st.friction_ratio = float(min(d.friction_ratio, 1e9))
+            st.slip_detected = bool(d.slip_detected)
+        self.pub_state.publish(st)
+
+
+def _vec(v, a: np.ndarray) -> None:
+    v.x, v.y, v.z = float(a[0]), float(a[1]), float(a[2])
+
+
+def _wrench(w, a: np.ndarray) -> None:
+    _vec(w.force, a[:3])
+    _vec(w.torque, a[3:])
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console script ``admittance_node --ros-args -p side:=left``."""
+    return run_node(AdmittanceNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,13 @@
+# ROS parameters of planner_node (dual_grasp.nodes.planner_node), read once at start-up:
+#   planner_node --ros-args --params-file config/planner.yaml [-p name:=value]
+#   ros2 run dual_grasp planner_node --ros-args --params-file config/planner.yaml
+# A PlanGrasp request overrides each of these per call (empty / negative / 0 = use these).
+planner_node:
+  ros__parameters:
+    scene_file: ""            # scene YAML (box, palms, friction, robots, limits); "" = shipped config/scene.yaml
+    fp_mode: variable         # squeeze f_p: "variable" (optimised along the path) | "constant"
+    friction_model: ""        # "limit_surface" | "paper"; "" = the scene's friction.model
+    k1: -1.0                  # 1/N, weight of f_p in the cost (eq 29a); negative = scene weights.k1
+    k2: -1.0                  # weight of u^T u in the cost (eq 29a); negative = scene weights.k2
+    intervals: 0              # shooting intervals N of the OCP; 0 = planner default
+    start_delay: 1.0          # s from the request to the execution start, for requests with a negative one

@@ -1,0 +1,71 @@
+"""The ``main()`` shared by every dual_grasp node: init with ROS args, spin, clean shutdown.
+
+Each node module does::
+
+    def main(args: list[str] | None = None) -> int:
+        return run_node(PlannerNode, args)
+
+so ``planner_node --ros-args --params-file config/planner.yaml -p k:=v`` works as a console
+script and under ``ros2 run``. SIGINT and SIGTERM stop the executor (rclpy's handlers) and
+the node is destroyed; a :class:`~dual_grasp.errors.DualGraspError` while the node is built or
+spinning (bad parameter, unreadable scene file) ends it with one log line and exit code 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+
+import rclpy
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.logging import get_logger
+from rclpy.node import Node
+
+from dual_grasp.errors import DualGraspError
+
+EXIT_OK = 0
+EXIT_USER_ERROR = 2
+
+
+def run_node(
+    factory: Callable[[], Node],
+    args: Sequence[str] | None = None,
+    executor: Callable[[], Executor] = SingleThreadedExecutor,
+) -> int:
+    """Run one node until shutdown and return the process exit code.
+
+    Parameters
+    ----------
+    factory:
+        Builds the node (called after ``rclpy.init``, so it can declare parameters).
+    args:
+        Command line including ``--ros-args ...``; ``None`` = ``sys.argv``.
+    executor:
+        Executor class or factory, e.g. ``MultiThreadedExecutor`` for a node whose
+        callbacks must run concurrently.
+
+    Returns
+    -------
+    int
+        0 after a normal shutdown (SIGINT, SIGTERM, context shut down), 2 after a
+        DualGraspError.
+    """
+    rclpy.init(args=list(sys.argv if args is None else args))
+    node: Node | None = None
+    name = getattr(factory, "__name__", "dual_grasp")
+    try:
+        node = factory()
+        spinner = executor()
+        spinner.add_node(node)
+        spinner.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except DualGraspError as exc:
+        logger = node.get_logger() if node is not None else get_logger(name)
+        logger.error(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return EXIT_USER_ERROR
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return EXIT_OK

@@ -1,0 +1,145 @@
+"""planner_node in-process (issue 2): the planner node and a client node in one executor.
+
+Real PlanGrasp calls on small problems (N = 12 shooting intervals, ~1 s each): the typed
+response, the transient-local plan topic, the busy answer, and one-line errors that name
+the offending request field.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator
+
+import pytest
+import rclpy
+from dual_grasp_msgs.msg import GraspPlan
+from dual_grasp_msgs.srv import PlanGrasp
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.task import Future
+
+from dual_grasp.nodes.convert import msg_to_plan
+from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC, SERVICE, PlannerNode
+from dual_grasp.resources import config_path
+
+N = 12
+TIMEOUT = 120.0
+
+
+class Rig:
+    """Planner node + client node spun by one MultiThreadedExecutor."""
+
+    def __init__(self) -> None:
+        self.planner = PlannerNode()
+        self.client_node = Node("planner_test_client")
+        self.client = self.client_node.create_client(PlanGrasp, SERVICE)
+        self.executor = MultiThreadedExecutor(num_threads=3)
+        self.executor.add_node(self.planner)
+        self.executor.add_node(self.client_node)
+        assert self.client.wait_for_service(timeout_sec=10.0)
+
+    def spin_until(self, *futures: Future, timeout: float = TIMEOUT) -> list[float]:
+        """Spin until every future is done; returns the monotonic time each was seen done."""
+        end = time.monotonic() + timeout
+        done_at: dict[int, float] = {}
+        while len(done_at) < len(futures) and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+            for i, f in enumerate(futures):
+                if f.done():
+                    done_at.setdefault(i, time.monotonic())
+        assert len(done_at) == len(futures), "no answer within the timeout"
+        return [done_at[i] for i in range(len(futures))]
+
+    def call(self, **fields: object) -> PlanGrasp.Response:
+        future = self.client.call_async(PlanGrasp.Request(**fields))
+        self.spin_until(future)
+        return future.result()
+
+
+@pytest.fixture(scope="module")
+def rig() -> Iterator[Rig]:
+    rclpy.init()
+    r = Rig()
+    try:
+        yield r
+    finally:
+        r.executor.shutdown()
+        r.planner.destroy_node()
+        r.client_node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def test_plan_grasp_returns_a_typed_plan_and_publishes_it(rig):
+    t_sent = rig.client_node.get_clock().now().nanoseconds * 1e-9
+    resp = rig.call(motion="6d1", fp_mode="variable", intervals=N, start_delay=2.5)
+    t_back = rig.client_node.get_clock().now().nanoseconds * 1e-9
+    assert resp.success, resp.message
+    assert isinstance(resp.plan, GraspPlan)
+    assert resp.message.startswith("planned 6d1") and "\n" not in resp.message
+    msg = resp.plan
+    assert msg.motion == "6d1" and msg.fp_mode == "variable" and msg.intervals == N
+    assert msg.solver_success and msg.t_e > 0 and msg.friction_model == "limit_surface"
+    assert len(msg.time_from_start) == len(msg.object_poses) == len(msg.left_trajectory.points) > 100
+    stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    assert t_sent + 2.5 <= stamp <= t_back + 2.5
+    plan = msg_to_plan(msg)
+    assert plan.t_e == msg.t_e and plan.samples.s[-1] == pytest.approx(1.0, abs=1e-6)
+
+    received: list[GraspPlan] = []
+    sub = rig.client_node.create_subscription(GraspPlan, PLAN_TOPIC, received.append, PLAN_QOS)
+    try:
+        end = time.monotonic() + 10.0
+        while not received and time.monotonic() < end:
+            rig.executor.spin_once(timeout_sec=0.1)
+    finally:
+        rig.client_node.destroy_subscription(sub)
+    assert received, "a late subscriber must get the transient-local plan"
+    assert received[-1].header.stamp == msg.header.stamp and list(received[-1].s) == list(msg.s)
+
+
+def test_inline_path_yaml_with_node_defaults(rig):
+    text = config_path("paths", "3d1.yaml").read_text(encoding="utf-8")
+    resp = rig.call(motion="", path_yaml=text, fp_mode="constant", intervals=N, publish=False)
+    assert resp.success, resp.message
+    assert resp.message.startswith("planned path_yaml:")
+    assert resp.plan.fp_mode == "constant" and "published" not in resp.message
+    fp = list(resp.plan.f_p)
+    assert max(fp) - min(fp) < 1e-9 * max(fp)
+
+
+def test_request_while_busy_is_answered_at_once(rig):
+    sent = time.monotonic()
+    futures = [rig.client.call_async(PlanGrasp.Request(motion="6d1", intervals=N, publish=False)) for _ in range(2)]
+    done_at = rig.spin_until(*futures)
+    answers = [f.result() for f in futures]
+    busy = [i for i, a in enumerate(answers) if not a.success]
+    assert len(busy) == 1, [a.message for a in answers]
+    ok = 1 - busy[0]
+    assert answers[ok].success
+    assert answers[busy[0]].message.startswith("busy: planning 6d1 since")
+    assert done_at[busy[0]] < done_at[ok]
+    assert done_at[busy[0]] - sent < 0.5 * (done_at[ok] - sent) + 0.2
+
+
+@pytest.mark.parametrize(
+    ("fields", "field"),
+    [
+        ({"motion": "no_such_motion"}, "motion"),
+        ({"motion": "", "path_yaml": ""}, "motion"),
+        ({"motion": "", "path_yaml": "name: [unclosed"}, "path_yaml"),
+        ({"motion": "", "path_yaml": "name: x\ndegree: 4\n"}, "position_control_points"),
+        ({"motion": "6d1", "fp_mode": "sometimes"}, "fp_mode"),
+        ({"motion": "6d1", "friction_model": "coulomb"}, "friction_model"),
+        ({"motion": "6d1", "intervals": -3}, "intervals"),
+        ({"motion": "6d1", "intervals": 100000}, "intervals"),
+        ({"motion": "6d1", "k1": math.nan}, "k1"),
+        ({"motion": "6d1", "start_delay": math.inf}, "start_delay"),
+    ],
+)
+def test_bad_request_gets_a_one_line_error_naming_the_field(rig, fields, field):
+    resp = rig.call(**fields)
+    assert not resp.success
+    assert resp.message.startswith(f"{field}:"), resp.message
+    assert "\n" not in resp.message
+    assert len(resp.plan.time_from_start) == 0

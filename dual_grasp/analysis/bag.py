@@ -378,3 +378,49 @@ def recover(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> dict[st
                 if ch is not None and ch.topic in out.topics:
                     out.write(ch.topic, rec.data, rec.log_time, rec.publish_time)
         return out.counts()
+
+
+@dataclass(frozen=True)
+class BagMessages:
+    """Deserialized messages of the topics asked for (rosbags objects), in log-time order per topic.
+
+    ``messages[topic]`` is a list of ``(log_time_ns, msg)``; ``types[topic]`` the type name;
+    ``recovered`` is True when the file had no summary (killed writer) and was read via :func:`recover`.
+    """
+
+    messages: dict[str, list[tuple[int, Any]]]
+    types: dict[str, str]
+    recovered: bool
+
+
+def read_bag(file: str | os.PathLike[str], topics: Iterable[str] | None = None) -> BagMessages:
+    """Read a bag with rosbags (types registered from the embedded ros2msg schemas); no ROS needed.
+
+    A file without footer (SIGKILLed recorder) is first recovered into a temporary copy.
+    Raises ConfigError naming the file when it is missing or not a readable ros2 MCAP.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader, AnyReaderError
+
+    path = Path(file)
+    if not path.is_file():
+        raise ConfigError("bag", f"{os.fspath(file)!r} does not exist")
+    want = None if topics is None else set(topics)
+    with tempfile.TemporaryDirectory() as tmp:
+        recovered = not is_finalised(path)
+        if recovered:
+            fixed = Path(tmp) / path.name
+            recover(path, fixed)
+            path = fixed
+        try:
+            with AnyReader([path]) as reader:
+                conns = [c for c in reader.connections if want is None or c.topic in want]
+                out: dict[str, list[tuple[int, Any]]] = {c.topic: [] for c in conns}
+                for conn, t, raw in reader.messages(connections=conns):
+                    out[conn.topic].append((t, reader.deserialize(raw, conn.msgtype)))
+                types = {c.topic: c.msgtype for c in conns}
+        except (AnyReaderError, McapError, ValueError) as exc:
+            raise ConfigError("bag", f"{os.fspath(file)!r} is not a readable ros2 MCAP bag ({exc})") from None
+    return BagMessages(out, types, recovered)

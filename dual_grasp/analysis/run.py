@@ -1,0 +1,439 @@
+"""What a recorded run achieved against its plan: the paper's Tables 1-3 for the run (§5.3), slip, friction.
+
+Pure numpy on arrays extracted from a bag (:func:`load_run`); no ROS import. Times are seconds from
+the plan's execution start (GraspPlan header.stamp, s = 0), taken from message header stamps (the
+receive time when a stamp is zero). Forces are contact forces the palms exert on the object,
+projected on the contact frame F_l (z_l = left palm pushing direction), as the plan's ``f_left`` /
+``f_right`` (eq 11). Sources, best first:
+
+- ``/sim/<side>/contact_wrench``: palm-on-object wrench in F_0 (simulator ground truth);
+- ``/<side>/force_torque_sensor_broadcaster/wrench``: UR convention, the wrench the environment exerts
+  on the tool in the tool (palm) frame; palm-on-object = −that, rotated to F_0 with the palm pose from
+  ``Arm.fk`` of the recorded joint states.
+
+F_0 → F_l uses the measured object orientation (``/sim/object_pose``) when recorded, else the planned
+one, with R_0l = R_0b·R_bl.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import yaml
+from scipy.signal import savgol_filter
+from scipy.spatial.transform import Rotation, Slerp
+
+from dual_grasp.analysis.bag import read_bag
+from dual_grasp.analysis.tables import PlanSummary, summarize
+from dual_grasp.errors import ConfigError
+from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
+from dual_grasp.model.path import rot_xyz
+from dual_grasp.planning.plan import SCHEMA, SIDES, Plan
+
+PLAN_TOPIC = "/dual_grasp/plan"
+OBJECT_TOPIC = "/sim/object_pose"
+STATE_NAMES = ("IDLE", "PRESQUEEZE", "EXECUTING", "HOLDING", "STOPPING", "ABORTED", "RELEASING")
+
+
+def joint_topic(side: str) -> str:
+    return f"/{side}/joint_states"
+
+
+def ft_topic(side: str) -> str:
+    return f"/{side}/force_torque_sensor_broadcaster/wrench"
+
+
+def contact_topic(side: str) -> str:
+    return f"/sim/{side}/contact_wrench"
+
+
+def admittance_topic(side: str) -> str:
+    return f"/{side}/admittance/state"
+
+
+# ----------------------------------------------------------------------------- data from a bag
+@dataclass
+class RunData:
+    """Arrays of one run; every ``t`` is (n,) s from the execution start.
+
+    object_pose : (t, (n, 4, 4) F_b in F_0) or None.
+    joints : side → (t, q (n, 6) rad, qd (n, 6) rad/s), UR joint order.
+    contact : side → (t, (n, 3) N palm-on-object force in F_0) from the simulator.
+    ft : side → (t, (n, 6) UR-convention F/T reading [f N, t N m] in the palm frame).
+    states : AdmittanceState records (t, side, state_name, reason, friction_ratio, slip_detected).
+    """
+
+    plan: Plan
+    plan_source: str
+    object_pose: tuple[np.ndarray, np.ndarray] | None = None
+    joints: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
+    contact: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    ft: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    states: list[tuple[float, str, str, str, float, bool]] = field(default_factory=list)
+    recovered: bool = False
+
+
+def _stamp_ns(msg: Any) -> int:
+    st = msg.header.stamp
+    return int(st.sec) * 1_000_000_000 + int(st.nanosec)
+
+
+def _times(records: list[tuple[int, Any]], t0_ns: int) -> np.ndarray:
+    return np.array([((_stamp_ns(m) or log) - t0_ns) * 1e-9 for log, m in records])
+
+
+def _xyz(v: Any) -> tuple[float, float, float]:
+    return (float(v.x), float(v.y), float(v.z))
+
+
+def _pose_matrix(p: Any) -> np.ndarray:
+    T = np.eye(4)
+    q = p.orientation
+    T[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+    T[:3, 3] = _xyz(p.position)
+    return T
+
+
+def plan_from_msg(msg: Any) -> Plan:
+    """A Plan from a deserialized ``dual_grasp_msgs/GraspPlan`` (rosbags object; field names of the .msg).
+
+    The mirror of ``dual_grasp.nodes.convert.msg_to_plan`` without ROS; validation is
+    :meth:`Plan.from_dict`'s (so :func:`dual_grasp.planning.plan.parse_samples`'s).
+    """
+    n = len(msg.time_from_start)
+
+    def arr(x: Any) -> np.ndarray:
+        return np.asarray(x, dtype=float)
+
+    def rows(x: Any, name: str) -> np.ndarray:
+        a = arr(x)
+        if a.size != 3 * n:
+            raise ConfigError(f"GraspPlan.{name}", f"has {a.size} entries, expected 3·n = {3 * n}")
+        return a.reshape(n, 3)
+
+    samples: dict[str, Any] = {"t": arr(msg.time_from_start)}
+    for k in ("s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd"):
+        samples[k] = arr(getattr(msg, k))
+    samples["r"] = np.array([_xyz(p.position) for p in msg.object_poses]).reshape(-1, 3)
+    samples["rd"] = np.array([_xyz(v.linear) for v in msg.object_twists]).reshape(-1, 3)
+    samples["omega"] = np.array([_xyz(v.angular) for v in msg.object_twists]).reshape(-1, 3)
+    samples["rdd"] = np.array([_xyz(v.linear) for v in msg.object_accels]).reshape(-1, 3)
+    samples["omegad"] = np.array([_xyz(v.angular) for v in msg.object_accels]).reshape(-1, 3)
+    samples["theta"] = rows(msg.theta, "theta")
+    for side in SIDES:
+        pts = getattr(msg, f"{side}_trajectory").points
+        samples[f"q_{side}"] = np.array([arr(p.positions) for p in pts]).reshape(-1, 6)
+        samples[f"qd_{side}"] = np.array([arr(p.velocities) for p in pts]).reshape(-1, 6)
+    samples["f_left"] = rows(msg.f_left, "f_left")
+    samples["f_right"] = rows(msg.f_right, "f_right")
+    samples["t_left_N"] = arr(msg.t_left_n)
+    samples["t_right_N"] = arr(msg.t_right_n)
+    try:
+        path = yaml.safe_load(msg.path_yaml) or {}
+        extras = json.loads(msg.extras_json) if msg.extras_json else {}
+    except (yaml.YAMLError, json.JSONDecodeError) as exc:
+        raise ConfigError("GraspPlan.path_yaml/extras_json", f"not parsable ({exc})") from None
+    d = {
+        "schema": SCHEMA, "motion": msg.motion, "fp_mode": msg.fp_mode, "t_e": float(msg.t_e),
+        "objective": float(msg.objective),
+        "solver": {"name": msg.solver_name, "status": msg.solver_status, "success": bool(msg.solver_success),
+                   "iterations": int(msg.iterations), "wall_time_s": float(msg.solve_time),
+                   "intervals": int(msg.intervals), "build_time_s": float(msg.build_time),
+                   "t_lb": None if math.isnan(msg.t_lb) else float(msg.t_lb)},
+        "params": {"mass": float(msg.mass), "inertia": arr(msg.inertia).reshape(3, 3), "mu": float(msg.mu),
+                   "mu_star": float(msg.mu_star), "contact_radius": float(msg.contact_radius),
+                   "width": float(msg.width), "e_x": float(msg.e_x), "e_y": float(msg.e_y),
+                   "R_bl": arr(msg.r_bl).reshape(3, 3), "fp_min": float(msg.fp_min), "fp_max": float(msg.fp_max),
+                   "qd_max": arr(msg.qd_max), "u_max": arr(msg.u_max), "k1": float(msg.k1), "k2": float(msg.k2),
+                   "g": float(msg.g), "friction_model": msg.friction_model},
+        "robots": {s: {"base": _pose_matrix(getattr(msg, f"{s}_base")), "tool": _pose_matrix(getattr(msg, f"{s}_tool"))}
+                   for s in SIDES},
+        "path": path, "samples": samples, "extras": extras,
+    }  # fmt: skip
+    return Plan.from_dict(d, "GraspPlan")
+
+
+def _joint_arrays(records: list[tuple[int, Any]], side: str, t0_ns: int) -> tuple[np.ndarray, ...]:
+    names = [f"{side}_{j}" for j in UR10E_JOINT_NAMES]
+    q, qd = [], []
+    for _, m in records:
+        idx = [list(m.name).index(n) for n in names] if set(names) <= set(m.name) else list(range(6))
+        pos, vel = np.asarray(m.position, float), np.asarray(m.velocity, float)
+        q.append(pos[idx])
+        qd.append(vel[idx] if vel.size >= 6 else np.full(6, np.nan))
+    return _times(records, t0_ns), np.array(q).reshape(-1, 6), np.array(qd).reshape(-1, 6)
+
+
+def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
+    """Extract a run's arrays from a bag; the plan is ``plan`` or the recorded ``/dual_grasp/plan``.
+
+    Time zero is the recorded plan's header.stamp; with ``--plan`` and no recorded plan it is the
+    first AdmittanceState in EXECUTING, else the first message of the bag.
+    """
+    topics = [PLAN_TOPIC, OBJECT_TOPIC] + [f(s) for s in SIDES
+                                           for f in (joint_topic, ft_topic, contact_topic, admittance_topic)]
+    b = read_bag(bag, topics)
+    rec_plan = b.messages.get(PLAN_TOPIC, [])
+    t0_ns = None
+    if rec_plan:
+        t0_ns = _stamp_ns(rec_plan[-1][1]) or rec_plan[-1][0]
+    if plan is None:
+        if not rec_plan:
+            raise ConfigError("--plan", f"{os.fspath(bag)} has no {PLAN_TOPIC} message; pass the plan.json with --plan")
+        plan, source = plan_from_msg(rec_plan[-1][1]), f"recorded {PLAN_TOPIC}"
+    else:
+        source = "--plan"
+    if t0_ns is None:
+        starts = [_stamp_ns(m) or t for s in SIDES for t, m in b.messages.get(admittance_topic(s), [])
+                  if m.state_name == "EXECUTING"]
+        firsts = [recs[0][0] for recs in b.messages.values() if recs]
+        if not starts and not firsts:
+            raise ConfigError("bag", f"{os.fspath(bag)} holds none of the topics analyze reads ({', '.join(topics)})")
+        t0_ns = min(starts) if starts else min(firsts)
+    data = RunData(plan=plan, plan_source=source, recovered=b.recovered)
+    if recs := b.messages.get(OBJECT_TOPIC):
+        data.object_pose = (_times(recs, t0_ns), np.array([_pose_matrix(m.pose) for _, m in recs]))
+    for s in SIDES:
+        if recs := b.messages.get(joint_topic(s)):
+            data.joints[s] = _joint_arrays(recs, s, t0_ns)
+        if recs := b.messages.get(contact_topic(s)):
+            data.contact[s] = (_times(recs, t0_ns), np.array([_xyz(m.wrench.force) for _, m in recs]))
+        if recs := b.messages.get(ft_topic(s)):
+            data.ft[s] = (_times(recs, t0_ns),
+                          np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
+        for t, m in b.messages.get(admittance_topic(s), []):
+            ts = ((_stamp_ns(m) or t) - t0_ns) * 1e-9
+            data.states.append((ts, s, str(m.state_name), str(m.reason), float(m.friction_ratio),
+                                bool(m.slip_detected)))
+    data.states.sort()
+    return data
+
+
+# ----------------------------------------------------------------------------- kinematics helpers
+def _sample_rotations(t_src: np.ndarray, T_src: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotations of poses (t_src, T_src) at times t (slerp, clamped to the ends)."""
+    if len(t_src) == 1:
+        return np.repeat(T_src[:1, :3, :3], len(t), axis=0)
+    slerp = Slerp(t_src, Rotation.from_matrix(T_src[:, :3, :3]))
+    return slerp(np.clip(t, t_src[0], t_src[-1])).as_matrix()
+
+
+def _sample_linear(t_src: np.ndarray, x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """x (n_src, k) linearly interpolated at t, clamped."""
+    return np.stack([np.interp(t, t_src, x[:, k]) for k in range(x.shape[1])], axis=1)
+
+
+def object_rotation(data: RunData, t: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) R_0b at times t: measured when recorded, else planned (eq 17b, clamped to the plan)."""
+    if data.object_pose is not None:
+        return _sample_rotations(data.object_pose[0], data.object_pose[1], t)
+    s = data.plan.samples
+    return rot_xyz(_sample_linear(s.t, s.theta, t))
+
+
+def palm_poses(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """(t, (n, 4, 4)) palm poses in F_0 from the recorded joint states (Arm.fk)."""
+    t, q, _ = data.joints[side]
+    frames = data.plan.robots[side]
+    arm = Arm(frames.base, frames.tool, side)
+    return t, np.array([arm.fk(qi) for qi in q])
+
+
+def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, str] | None:
+    """(t, (n, 3) palm-on-object force in F_l, source topic) or None when nothing was recorded."""
+    R_bl = data.plan.params.R_bl
+    if side in data.contact:
+        t, f0 = data.contact[side]
+        src = contact_topic(side)
+    elif side in data.ft and side in data.joints:
+        t, w = data.ft[side]
+        tp, Tp = palm_poses(data, side)
+        R0p = _sample_rotations(tp, Tp, t)
+        f0 = -np.einsum("nij,nj->ni", R0p, w[:, :3])  # env-on-tool in the palm frame → palm-on-object in F_0
+        src = ft_topic(side)
+    else:
+        return None
+    R0l = object_rotation(data, t) @ R_bl
+    return t, np.einsum("nji,nj->ni", R0l, f0), src
+
+
+# ----------------------------------------------------------------------------- metrics
+def _savgol_window(n: int, dt: float, span: float = 0.04) -> int:
+    w = max(5, int(round(span / dt)) | 1)
+    return min(w, n - 1 if n % 2 == 0 else n)
+
+
+def object_kinematics(t: np.ndarray, T: np.ndarray) -> dict[str, np.ndarray]:
+    """|ṙ|, |r̈|, |ω|, |ω̇| (n,) of measured poses by Savitzky-Golay differentiation (cubic, 40 ms window).
+
+    Poses are resampled to a uniform grid at the median period first; ω comes from the quaternion
+    rate, ω = 2·vec(q̇ ⊗ q*) in F_0 (eq 22's ω), ω̇ from differentiating ω the same way.
+    """
+    dt = float(np.median(np.diff(t)))
+    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    r = _sample_linear(t, T[:, :3, 3], tu)
+    q = Rotation.from_matrix(_sample_rotations(t, T, tu)).as_quat()  # x y z w
+    for i in range(1, len(q)):  # one continuous sign branch
+        if q[i] @ q[i - 1] < 0.0:
+            q[i] = -q[i]
+    w = _savgol_window(len(tu), dt)
+    rd = savgol_filter(r, w, 3, deriv=1, delta=dt, axis=0)
+    rdd = savgol_filter(r, w, 3, deriv=2, delta=dt, axis=0)
+    qd = savgol_filter(q, w, 3, deriv=1, delta=dt, axis=0)
+    # q = (v, s): ω = 2·vec(q̇ ⊗ q*) = 2(s·v̇ − ṡ·v − v̇ × v)
+    v, s_, vd, sd = q[:, :3], q[:, 3:], qd[:, :3], qd[:, 3:]
+    omega = 2.0 * (s_ * vd - sd * v - np.cross(vd, v))
+    omegad = savgol_filter(omega, w, 3, deriv=1, delta=dt, axis=0)
+    n = np.linalg.norm
+    return {"t": tu, "rd": n(rd, axis=1), "rdd": n(rdd, axis=1), "omega": n(omega, axis=1),
+            "omegad": n(omegad, axis=1)}
+
+
+def accuracy_indexes(f_exp: np.ndarray, f_mod: np.ndarray) -> tuple[float, float]:
+    """(ε_max, ε_med) in % of eqs 36-37 from |f_N| samples over the motion period (eq 38's mean)."""
+    e_max = (np.max(np.abs(f_exp)) - np.max(np.abs(f_mod))) / np.max(np.abs(f_mod)) * 100.0
+    e_med = (np.mean(np.abs(f_exp)) - np.mean(np.abs(f_mod))) / np.mean(np.abs(f_mod)) * 100.0
+    return float(e_max), float(e_med)
+
+
+def _rel_distance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translation (m) and rotation angle (rad) between pose arrays (n, 4, 4)."""
+    dR = np.einsum("nji,njk->nik", A[:, :3, :3], B[:, :3, :3])
+    ang = np.arccos(np.clip(0.5 * (np.trace(dR, axis1=1, axis2=2) - 1.0), -1.0, 1.0))
+    return np.linalg.norm(B[:, :3, 3] - A[:, :3, 3], axis=1), ang
+
+
+@dataclass(frozen=True)
+class PalmMetrics:
+    """One palm's figures over the motion period (N, %, 1)."""
+
+    source: str
+    fN_max_exp: float
+    fN_max_mod: float
+    fN_med_exp: float
+    fN_med_mod: float
+    eps_max: float  # eq 36, %
+    eps_med: float  # eq 37, %
+    friction_max: float  # max |f̂_T| / (μ |f̂_N|)
+    outside_cone: int  # samples with |f̂_T| > μ |f̂_N|
+    samples: int
+    slip_mm: float | None = None  # max palm-to-object relative translation over the run
+    slip_deg: float | None = None  # max palm-to-object relative rotation over the run
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The run's rows of Tables 1-3 and the assessments of §5.3 (units in field comments)."""
+
+    motion: str
+    fp_mode: str
+    plan_source: str
+    planned: PlanSummary
+    kinematics_source: str  # OBJECT_TOPIC or "plan"
+    rd_max: float  # m/s
+    rdd_max: float  # m/s²
+    omega_max: float  # rad/s
+    omegad_max: float  # rad/s²
+    t_e: float  # s, planned motion time
+    t_e_achieved: float | None  # s, EXECUTING → HOLDING of the admittance state, when recorded
+    fp_meas_med: float | None  # N, mean of ½(|f̂_lN| + |f̂_rN|) over the motion period
+    palms: dict[str, PalmMetrics]
+    net_force_rms: list[float] | None  # N, rms of Σf̂ − Σf (eq 2a) per F_l axis over the motion period
+    qd_ratio_max: dict[str, float]  # max_i |q̇_i| / q̇_max,i per arm, measured
+    transitions: list[tuple[float, str, str, str]]  # (t s, side, state, reason)
+    aborts: int
+    slip_flags: int  # AdmittanceState messages with slip_detected
+    recovered: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+
+def _motion_mask(t: np.ndarray, t_e: float) -> np.ndarray:
+    return (t >= 0.0) & (t <= t_e)
+
+
+def compute_metrics(data: RunData) -> RunMetrics:
+    """Tables 1-3 figures, friction-cone, slip and net-force assessments of one run."""
+    plan = data.plan
+    s = plan.samples
+    t_e = plan.t_e
+    planned = summarize(plan)
+    if data.object_pose is not None and np.count_nonzero(_motion_mask(data.object_pose[0], t_e)) >= 7:
+        t, T = data.object_pose
+        k = object_kinematics(t, T)
+        m = _motion_mask(k["t"], t_e)
+        kin = {key: float(np.max(k[key][m])) for key in ("rd", "rdd", "omega", "omegad")}
+        kin_src = OBJECT_TOPIC
+    else:
+        kin = {"rd": planned.rd_max, "rdd": planned.rdd_max, "omega": planned.omega_max, "omegad": planned.omegad_max}
+        kin_src = "plan"
+
+    palms: dict[str, PalmMetrics] = {}
+    normals: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    sums: list[tuple[np.ndarray, np.ndarray]] = []
+    mu = plan.params.mu
+    for side in SIDES:
+        meas = measured_forces(data, side)
+        if meas is None:
+            continue
+        t, f, src = meas
+        m = _motion_mask(t, t_e)
+        if np.count_nonzero(m) < 2:
+            continue
+        fm = f[m]
+        f_mod = getattr(s, f"f_{side}")
+        fN_exp, fN_mod = np.abs(fm[:, 2]), np.abs(f_mod[:, 2])
+        e_max, e_med = accuracy_indexes(fN_exp, fN_mod)
+        ratio = np.linalg.norm(fm[:, :2], axis=1) / np.maximum(mu * fN_exp, 1e-9)
+        slip_mm = slip_deg = None
+        if data.object_pose is not None and side in data.joints:
+            tp, Tp = palm_poses(data, side)
+            keep = tp >= 0.0
+            if np.count_nonzero(keep) >= 2:
+                tp, Tp = tp[keep], Tp[keep]
+                Tb = np.repeat(np.eye(4)[None], len(tp), axis=0)
+                Tb[:, :3, :3] = _sample_rotations(data.object_pose[0], data.object_pose[1], tp)
+                Tb[:, :3, 3] = _sample_linear(data.object_pose[0], data.object_pose[1][:, :3, 3], tp)
+                rel = np.linalg.inv(Tb) @ Tp
+                d, a = _rel_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
+                slip_mm, slip_deg = float(np.max(d) * 1e3), float(np.degrees(np.max(a)))
+        palms[side] = PalmMetrics(src, float(fN_exp.max()), float(fN_mod.max()), float(fN_exp.mean()),
+                                  float(fN_mod.mean()), e_max, e_med, float(ratio.max()), int(np.sum(ratio > 1.0)),
+                                  int(fm.shape[0]), slip_mm, slip_deg)
+        normals[side] = (t[m], fN_exp)
+        sums.append((t[m], fm))
+    net_rms = None
+    fp_med = None
+    if len(sums) == 2:
+        (tl, fl), (tr, fr) = sums
+        fr_on_l = _sample_linear(tr, fr, tl)
+        model = _sample_linear(s.t, s.f_left + s.f_right, tl)
+        net_rms = [float(x) for x in np.sqrt(np.mean((fl + fr_on_l - model) ** 2, axis=0))]
+        fp_med = float(np.mean(0.5 * (normals["left"][1] + np.interp(tl, *normals["right"]))))
+
+    qd_ratio = {side: float(np.nanmax(np.abs(qd[_motion_mask(t, t_e)]) / plan.params.qd_max))
+                for side, (t, _, qd) in data.joints.items() if np.any(_motion_mask(t, t_e))}
+    transitions: list[tuple[float, str, str, str]] = []
+    last: dict[str, str] = {}
+    for t, side, name, reason, _, _ in data.states:
+        if last.get(side) != name:
+            transitions.append((t, side, name, reason))
+            last[side] = name
+    starts = [t for t, _, n, _ in transitions if n == "EXECUTING"]
+    ends = [t for t, _, n, _ in transitions if n == "HOLDING"]
+    t_ach = (max(ends) - min(starts)) if starts and ends and max(ends) > min(starts) else None
+    return RunMetrics(
+        motion=plan.motion, fp_mode=plan.fp_mode, plan_source=data.plan_source, planned=planned,
+        kinematics_source=kin_src, rd_max=kin["rd"], rdd_max=kin["rdd"], omega_max=kin["omega"],
+        omegad_max=kin["omegad"], t_e=t_e, t_e_achieved=t_ach, fp_meas_med=fp_med, palms=palms,
+        net_force_rms=net_rms, qd_ratio_max=qd_ratio, transitions=transitions,
+        aborts=sum(1 for _, _, n, _ in transitions if n == "ABORTED"),
+        slip_flags=sum(1 for st in data.states if st[5]), recovered=data.recovered,
+    )

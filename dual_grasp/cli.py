@@ -56,6 +56,41 @@ def _plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _analyze(args: argparse.Namespace) -> int:
+    from dual_grasp.analysis.report import write_report
+    from dual_grasp.analysis.run import compute_metrics, load_run
+    from dual_grasp.analysis.run_plots import plot_run
+    from dual_grasp.planning.plan import Plan
+
+    data = load_run(args.bag, Plan.read_json(args.plan) if args.plan else None)
+    metrics = compute_metrics(data)
+    plots = plot_run(data, args.out)
+    report = write_report(metrics, str(args.bag), plots, args.out)
+    print(f"wrote {report}" + "".join(f"\n  {p.name}" for p in plots))
+    for side, q in metrics.palms.items():
+        slip = f", slip {q.slip_mm:.2f} mm / {q.slip_deg:.2f} deg" if q.slip_mm is not None else ""
+        print(f"  {side}: eps_max {q.eps_max:+.1f} %, eps_med {q.eps_med:+.1f} %, "
+              f"friction ratio max {q.friction_max:.3f}{slip}")
+    return 0
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from dual_grasp.nodes.replay import replay
+
+    counts = replay(args.bag, rate=args.rate, topics=args.topics, clock=args.clock)
+    print(f"replayed {sum(counts.values())} messages" + "".join(f"\n  {k}: {v}" for k, v in sorted(counts.items())))
+    return 0
+
+
+def _recover(args: argparse.Namespace) -> int:
+    from dual_grasp.analysis.bag import recover
+
+    counts = recover(args.bag, args.out)
+    print(f"wrote {args.out}: {sum(counts.values())} messages recovered" +
+          "".join(f"\n  {k}: {v}" for k, v in sorted(counts.items())))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``dual-grasp`` argument parser."""
     parser = argparse.ArgumentParser(prog="dual-grasp", description=__doc__.splitlines()[0])
@@ -65,6 +100,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=FsPath, required=True, help="plan.json to write")
     p.add_argument("--plots", type=FsPath, help="directory for PNG plots (Figs 8-12)")
     p.set_defaults(func=_plan)
+    p = sub.add_parser("analyze", help="report.md and plots of a recorded run (paper §5.3, Tables 1-3, Figs 12, 14-19)")
+    p.add_argument("bag", type=FsPath, help="run.mcap written by recorder_node")
+    p.add_argument("--plan", type=FsPath, help="plan.json (default: the recorded /dual_grasp/plan)")
+    p.add_argument("--out", type=FsPath, required=True, help="directory for report.md, metrics.json and PNGs")
+    p.set_defaults(func=_analyze)
+    p = sub.add_parser("replay", help="republish a recorded run with its types, timing and QoS")
+    p.add_argument("bag", type=FsPath, help="run.mcap")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument("--topics", nargs="+", help="only these topics (default: all)")
+    p.add_argument("--clock", action="store_true", help="also publish /clock from the recorded log time")
+    p.set_defaults(func=_replay)
+    p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
+    p.add_argument("bag", type=FsPath, help="truncated run.mcap")
+    p.add_argument("--out", type=FsPath, required=True, help="finalised copy to write")
+    p.set_defaults(func=_recover)
     return parser
 
 

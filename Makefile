@@ -4,7 +4,7 @@
 #   make test    build/update .venv, run the test suite
 #   make demo    build/update .venv, plan the default motion into runs/demo/
 #   make lint    ruff check
-#   make bench   run every benchmarks/bench_*.py (each prints its figures)
+#   make bench   run every benchmarks/*.py at its defaults (each prints its figures)
 #
 # Set-up is driven by stamp files inside .venv, keyed on the files each step reads, so a
 # second run only re-runs the steps whose inputs changed (see README, "Set-up").
@@ -73,8 +73,8 @@ lint: venv
 	$(BIN)/ruff check .
 
 bench: venv
-	@shopt -s nullglob; files=(benchmarks/bench_*.py); \
-	if [ $${#files[@]} -eq 0 ]; then echo "no benchmarks/bench_*.py found" >&2; exit 1; fi; \
+	@shopt -s nullglob; files=(benchmarks/*.py); \
+	if [ $${#files[@]} -eq 0 ]; then echo "no benchmarks/*.py found" >&2; exit 1; fi; \
 	for f in "$${files[@]}"; do echo "== $$f"; $(BIN)/python "$$f"; done
 
 # Re-pin the complete environment after editing jazzy.txt or python.txt (resolves without

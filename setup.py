@@ -29,6 +29,8 @@ setup(
         "console_scripts": [
             "dual-grasp = dual_grasp.cli:main",
             "planner_node = dual_grasp.nodes.planner_node:main",
+            "admittance_node = dual_grasp.nodes.admittance_node:main",
+            "fake_hardware_node = dual_grasp.nodes.fake_hardware_node:main",
             "recorder_node = dual_grasp.nodes.recorder_node:main",
         ],
     },

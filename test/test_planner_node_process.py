@@ -34,11 +34,22 @@ def _script(name: str) -> str:
 
 def _start(tmp_path: Path, *ros_args: str) -> tuple[subprocess.Popen[bytes], Path]:
     log = tmp_path / "planner_node.log"
+    env = dict(os.environ, PYTHONFAULTHANDLER="1")  # SIGABRT dumps every thread's stack into the log
     with open(log, "wb") as out:
         proc = subprocess.Popen(
-            [_script("planner_node"), "--ros-args", *ros_args], stdout=out, stderr=subprocess.STDOUT, env=os.environ
+            [_script("planner_node"), "--ros-args", *ros_args], stdout=out, stderr=subprocess.STDOUT, env=env
         )
     return proc, log
+
+
+def _exit_code(proc: subprocess.Popen[bytes], log: Path, timeout: float) -> int:
+    """Exit code of ``proc``; if it hangs, fail with the stacks it was stuck in."""
+    try:
+        return proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        proc.wait(timeout=10)
+        pytest.fail(f"planner_node still running {timeout:.0f} s after the signal; its log:\n{log.read_text()[-6000:]}")
 
 
 @pytest.fixture
@@ -74,7 +85,7 @@ def test_console_script_serves_plan_grasp_and_exits_cleanly(tmp_path, client, si
         assert resp.plan.intervals == N and resp.plan.fp_mode == "constant"
         assert resp.plan.friction_model == "limit_surface"
         proc.send_signal(sig)
-        assert proc.wait(timeout=20) == 0, log.read_text()
+        assert _exit_code(proc, log, 30.0) == 0, log.read_text()
         assert "Traceback" not in log.read_text()
     finally:
         _stop(proc)
@@ -91,7 +102,7 @@ def test_console_script_serves_plan_grasp_and_exits_cleanly(tmp_path, client, si
 def test_bad_parameter_exits_2_with_one_line(tmp_path, args, expected):
     proc, log = _start(tmp_path, *args)
     try:
-        code = proc.wait(timeout=60)
+        code = _exit_code(proc, log, 60.0)
     finally:
         _stop(proc)
     text = log.read_text()

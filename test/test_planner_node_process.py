@@ -97,6 +97,7 @@ def test_console_script_serves_plan_grasp_and_exits_cleanly(tmp_path, client, si
         (["-p", "fp_mode:=sometimes"], "fp_mode: must be one of"),
         (["-p", "scene_file:=/nonexistent/scene.yaml"], "/nonexistent/scene.yaml: cannot read scene file"),
         (["-p", "intervals:=-1"], "intervals: must be >= 0"),
+        (["-p", "k1:=10"], "k1: must be of type float"),
     ],
 )
 def test_bad_parameter_exits_2_with_one_line(tmp_path, args, expected):

@@ -31,6 +31,7 @@ from dual_grasp_msgs.srv import PlanGrasp
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -96,7 +97,10 @@ class PlannerNode(Node):
     # ------------------------------------------------------------------ parameters
     def _param(self, name: str, default: float | int | str, description: str) -> float | int | str:
         descriptor = ParameterDescriptor(description=description, read_only=True)
-        return self.declare_parameter(name, default, descriptor).value
+        try:
+            return self.declare_parameter(name, default, descriptor).value
+        except InvalidParameterTypeException:
+            raise ConfigError(name, f"must be of type {type(default).__name__} (e.g. {default!r})") from None
 
     def _read_defaults(self) -> Defaults:
         fp_mode = str(self._param("fp_mode", "variable", f"default f_p mode: {' | '.join(FP_MODES)}"))

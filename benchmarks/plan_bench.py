@@ -28,7 +28,7 @@ from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start  # noqa: E402
 from dual_grasp.planning.ocp import ReducedOcp  # noqa: E402
 from dual_grasp.planning.plain import PlainOcp  # noqa: E402
-from dual_grasp.planning.planner import WARM_SLOWDOWN, PlanOptions, prepare, sample_plan  # noqa: E402
+from dual_grasp.planning.planner import DEFAULT_INTERVALS, WARM_SLOWDOWN, PlanOptions, prepare, sample_plan, solve_ocp  # noqa: E402
 
 MOTIONS = ("3d1", "3d2", "6d1", "6d2")
 MODES = ("constant", "variable")
@@ -53,18 +53,20 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
         bounds.append(bound.wall_time_s)
         ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup)
         builds.append(ocp.build_time_s)
-        res = ocp.solve(warm_start(bound, prob.setup, WARM_SLOWDOWN))
+        guess = warm_start(bound, prob.coeffs, prob.cones, prob.setup, WARM_SLOWDOWN)
+        uniform = ocp.solve(guess)
+        res = solve_ocp(ocp, guess, True, lambda _m: None)
         solves.append(res.wall_time_s)
     cold = None
     for _ in range(repeat):
-        cold = ocp.solve(cold_start(prob.setup))
+        cold = solve_ocp(ocp, cold_start(prob.setup), True, lambda _m: None)
         colds.append(cold.wall_time_s)
     plan = sample_plan(scene, path, mode, prob.model, res, prob.setup, bound.t_lb, opts.max_dt, builds[-1])
     row: dict[str, object] = {
         "motion": motion, "mode": mode, "status": res.status, "iter": res.iterations,
         "build": statistics.median(builds), "bound": statistics.median(bounds), "solve": statistics.median(solves),
         "cold": statistics.median(colds), "cold_iter": cold.iterations if cold else 0,
-        "cold_obj": cold.objective if cold else float("nan"), "obj": res.objective,
+        "cold_obj": cold.objective if cold else float("nan"), "obj": res.objective, "uniform_obj": uniform.objective,
         "worst": max(plan.extras["recheck"].values()), "summary": summarize(plan),
     }  # fmt: skip
     if plain:
@@ -72,6 +74,8 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
         t0 = time.perf_counter()
         p_ocp = PlainOcp(scene, path, prob.coeffs, prob.cones, setup2)
         p_res = p_ocp.solve()
+        p_plan = sample_plan(scene, path, mode, prob.model, p_res, setup2, bound.t_lb, opts.max_dt, 0.0)
+        row.update(plain_worst=max(p_plan.extras["recheck"].values()))
         row.update(plain_obj=p_res.objective, plain_time=time.perf_counter() - t0, plain_status=p_res.status,
                    plain_iter=p_res.iterations, plain_build=p_ocp.build_time_s)  # fmt: skip
     return row
@@ -86,11 +90,13 @@ def main() -> None:
     ap.add_argument("--convergence", action="store_true", help="objective and t_e against N for 6d1")
     args = ap.parse_args()
     print(machine())
-    print(f"default intervals N = {PlanOptions().intervals or 'planner default'}; median of {args.repeat} runs\n")
+    print(f"default intervals N = {DEFAULT_INTERVALS}; median of {args.repeat} runs; times in s; 'solve' = uniform"
+          " grid + free-switching-time refinement; 'c/w' = cold/warm solve time; 'unif.' = objective before"
+          " refinement; 'worst' = worst constraint ratio on the 4 ms grid\n")
     head = (f"{'motion':<6}{'mode':<9}{'iter':>5}{'build':>7}{'bound':>7}{'solve':>7}{'cold':>7}{'c/w':>6}"
-            f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}")  # fmt: skip
+            f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}{'unif.':>9}")  # fmt: skip
     if not args.no_plain:
-        head += f"{'plain2N':>9}{'obj/pl':>8}{'pl s':>7}{'pl it':>6}"
+        head += f"{'plain2N':>9}{'obj/pl':>8}{'pl s':>7}{'pl it':>6}{'pl worst':>9}"
     print(head)
     for motion in args.motions:
         for mode in MODES:
@@ -98,16 +104,18 @@ def main() -> None:
             sm = r["summary"]
             line = (f"{motion:<6}{mode:<9}{r['iter']:>5}{r['build']:7.2f}{r['bound']:7.2f}{r['solve']:7.2f}"
                     f"{r['cold']:7.2f}{r['cold'] / r['solve']:6.2f}{sm.t_e:7.3f}{sm.fp_0:6.1f}{sm.fp_max:6.1f}"
-                    f"{sm.fp_med:6.1f}{sm.t_ratio:7.3f}{r['worst']:7.3f}{r['obj']:9.2f}")  # fmt: skip
+                    f"{sm.fp_med:6.1f}{sm.t_ratio:7.3f}{r['worst']:7.3f}{r['obj']:9.2f}"
+                    f"{r['uniform_obj']:9.2f}")  # fmt: skip
             if "plain_obj" in r:
                 ratio = r["obj"] / r["plain_obj"]
                 line += f"{r['plain_obj']:9.2f}{ratio:8.4f}{r['plain_time']:7.1f}{r['plain_iter']:>6}"
+                line += f"{r['plain_worst']:9.4f}"
             print(line + ("" if r["status"] == "Solve_Succeeded" else f"  [{r['status']}]"), flush=True)
     if args.convergence:
         from dual_grasp.planning import plan_grasp
 
         print("\nresolution study (6d1, variable): N, t_e, objective, worst ratio, solve s")
-        for n in (30, 45, 60, 90, 120):
+        for n in (20, 30, 40, 60, 90):
             plan = plan_grasp(load_scene(), motion_path("6d1"), "variable", PlanOptions(intervals=n))
             print(f"{n:>4}{plan.t_e:9.4f}{plan.objective:11.3f}{max(plan.extras['recheck'].values()):8.4f}"
                   f"{plan.solver.wall_time_s:7.2f}")  # fmt: skip

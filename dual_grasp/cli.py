@@ -24,8 +24,9 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--friction", choices=("paper", "limit_surface"), help="friction model (default: the scene's)")
     p.add_argument("--k1", type=float, help="weight of f_p in the cost (eq 29a; default: the scene's)")
     p.add_argument("--k2", type=float, help="weight of the jerk in the cost (eq 29a; default: the scene's)")
-    p.add_argument("--intervals", type=int, help="shooting intervals N (default 60)")
+    p.add_argument("--intervals", type=int, help="shooting intervals N (default 40)")
     p.add_argument("--cold", action="store_true", help="start IPOPT from the plain guess, not the convex bound")
+    p.add_argument("--uniform", action="store_true", help="keep the uniform time grid (skip freeing switching times)")
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -38,7 +39,8 @@ def _plan(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     path = motion_path(args.motion) if args.motion else load_path(args.path)
     opts = PlanOptions(
-        friction_model=args.friction, k1=args.k1, k2=args.k2, intervals=args.intervals, warm_start=not args.cold
+        friction_model=args.friction, k1=args.k1, k2=args.k2, intervals=args.intervals, warm_start=not args.cold,
+        refine=not args.uniform,
     )
     plan = plan_grasp(scene, path, args.fp_mode, opts, progress=lambda msg: print(f"  {msg}", flush=True))
     out = FsPath(args.out)

@@ -21,6 +21,7 @@ from dual_grasp.planning.trajectory import JerkProfile, uniform_grid
 
 N_SMALL = 24
 MOTION = "6d1"
+FAST = PlanOptions(intervals=N_SMALL, refine=False)  # uniform grid only: keeps the suite quick
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +32,7 @@ def scene():
 @pytest.fixture(scope="module")
 def plans(scene) -> dict[str, Plan]:
     path = motion_path(MOTION)
-    return {mode: plan_grasp(scene, path, mode, PlanOptions(intervals=N_SMALL)) for mode in ("constant", "variable")}
+    return {mode: plan_grasp(scene, path, mode, FAST) for mode in ("constant", "variable")}
 
 
 @pytest.mark.parametrize("mode", ["constant", "variable"])
@@ -70,6 +71,13 @@ def test_joint_trajectory_is_consistent_with_kinematics(plans, scene):
     np.testing.assert_allclose(q_int, s.q_left[1:], atol=2e-3)
 
 
+def test_freeing_switching_times_lowers_the_objective_and_stays_verified(scene, plans):
+    """The refinement contains the uniform grid, so it can only improve; it is re-checked too."""
+    refined = plan_grasp(scene, motion_path(MOTION), "constant", PlanOptions(intervals=N_SMALL))
+    assert refined.objective < plans["constant"].objective - 1e-6
+    assert max(refined.extras["recheck"].values()) <= 1.01
+
+
 def test_constant_mode_keeps_f_p_constant(plans):
     f = plans["constant"].samples.f_p
     assert np.ptp(f) < 1e-9
@@ -94,14 +102,14 @@ def test_f_p_starts_above_the_static_minimum(plans, scene):
 def test_fp_max_just_above_static_minimum_still_solves_and_uses_it(scene):
     fp_static = grasp.static_fp_min(scene, "limit_surface")
     tight = scene.with_overrides(fp_max=fp_static * 1.05)
-    plan = plan_grasp(tight, motion_path("3d1"), "constant", PlanOptions(intervals=N_SMALL))
+    plan = plan_grasp(tight, motion_path("3d1"), "constant", FAST)
     assert plan.samples.f_p.max() == pytest.approx(tight.fp_max, rel=2e-3)
     assert max(plan.extras["recheck"].values()) <= 1.01
 
 
 def test_tighter_joint_limits_give_a_longer_motion(scene, plans):
     slow = scene.with_overrides(qd_max=scene.qd_max * 0.6)
-    plan = plan_grasp(slow, motion_path(MOTION), "constant", PlanOptions(intervals=N_SMALL))
+    plan = plan_grasp(slow, motion_path(MOTION), "constant", FAST)
     assert plan.t_e > plans["constant"].t_e * 1.05
     assert plan.extras["recheck"]["left joint speed"] <= 1.01
 
@@ -109,12 +117,12 @@ def test_tighter_joint_limits_give_a_longer_motion(scene, plans):
 def test_fp_max_below_static_minimum_is_a_physics_error(scene):
     low = scene.with_overrides(fp_max=15.0)
     with pytest.raises(PhysicsError, match=r"needs f_p ≥ 27\.9 N .*20\.7 N.*fp_max = 15 N"):
-        plan_grasp(low, motion_path(MOTION), "variable", PlanOptions(intervals=N_SMALL))
+        plan_grasp(low, motion_path(MOTION), "variable", FAST)
 
 
 def test_cli_plan_writes_a_valid_plan(tmp_path, capsys):
     out = tmp_path / "plan.json"
-    assert cli_main(["plan", "--motion", "3d1", "--fp-mode", "constant", "--intervals", str(N_SMALL),
+    assert cli_main(["plan", "--motion", "3d1", "--fp-mode", "constant", "--intervals", "16",
                      "--out", str(out), "--plots", str(tmp_path)]) == 0  # fmt: skip
     text = capsys.readouterr().out
     assert "Tables 1 and 2" in text and "3d1" in text
@@ -137,12 +145,13 @@ def test_cli_bad_input_exits_2_without_plan(tmp_path, capsys):
 
 def test_jerk_profile_sampling_is_exact():
     rng = np.random.default_rng(0)
-    prof = JerkProfile(t_e=2.0, x0=np.array([[0.0, 20.0], [0.0, 0.0], [0.0, 0.0]]), u=rng.uniform(-5, 5, (10, 2)))
+    x0 = np.array([[0.0, 20.0], [0.0, 0.0], [0.0, 0.0]])
+    prof = JerkProfile(rng.uniform(0.1, 0.3, 10), x0, rng.uniform(-5, 5, (10, 2)))
     nodes = prof.nodes()
-    x, _ = prof.sample(np.linspace(0, 2, 11))
+    x, _ = prof.sample(np.r_[prof.starts, prof.t_e])
     np.testing.assert_allclose(x, nodes, atol=1e-12)
-    t = uniform_grid(2.0, 0.004)
-    assert np.diff(t).max() <= 0.004 + 1e-12 and t[-1] == 2.0
+    t = uniform_grid(prof.t_e, 0.004)
+    assert np.diff(t).max() <= 0.004 + 1e-12 and t[-1] == prof.t_e
     xs, _ = prof.sample(t)
     # σ̇ is the derivative of σ: compare with central differences on the fine grid.
     np.testing.assert_allclose(np.gradient(xs[:, 0, :], t, axis=0)[5:-5], xs[5:-5, 1, :], atol=1e-3)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from dual_grasp.planning.constraints import FrictionCone, PathCoefficients
+from dual_grasp.planning.constraints import FrictionCone, PathCoefficients, required_fp
 from dual_grasp.planning.ocp import OcpGuess, OcpSetup
 
 
@@ -96,20 +96,26 @@ def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: Ocp
     )
 
 
-def warm_start(bound: ConvexBound, setup: OcpSetup, slowdown: float) -> OcpGuess:
+def warm_start(
+    bound: ConvexBound, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup, slowdown: float
+) -> OcpGuess:
     """OCP guess from the bound, slowed down by ``slowdown`` ≥ 1 so the jerk limit can be met.
 
     Time-scaling t → slowdown·t keeps the path and divides ṡ by the factor, s̈ by its square;
-    the squeeze follows the bound's f_p(s) (its mean for constant mode).
+    the squeeze is the least that the slowed motion needs (its maximum for constant mode).
     """
     n = setup.intervals
     t_e = slowdown * bound.t_lb
     tk = np.linspace(0.0, t_e, n + 1) / slowdown
     s = np.interp(tk, bound.t, bound.s)
     sd = np.sqrt(np.interp(s, bound.s, bound.b)) / slowdown
-    a_nodes = np.r_[bound.a, bound.a[-1]]
-    sdd = np.interp(s, bound.s, a_nodes) / slowdown**2
-    fp = np.interp(s, bound.s, bound.f_p)
+    a_grid = np.r_[bound.a, bound.a[-1]]
+    sdd = np.interp(s, bound.s, a_grid) / slowdown**2
+    # With k1 = 0 the bound's f_p is anywhere in its feasible range; start instead from the
+    # least squeeze the slowed motion law needs, which is what the k1 term drives towards.
+    fp_need = required_fp(coeffs, cones, np.sqrt(bound.b) / slowdown, a_grid / slowdown**2)
+    fp_need = np.clip(fp_need, setup.fp_min, setup.fp_max)
+    fp = np.interp(s, bound.s, fp_need)
     h = t_e / n
     u_s = np.clip(np.diff(sdd) / h, -setup.u_max[0], setup.u_max[0])
     if setup.m == 1:
@@ -121,7 +127,7 @@ def warm_start(bound: ConvexBound, setup: OcpSetup, slowdown: float) -> OcpGuess
         u_f = np.clip(np.diff(fpdd) / h, -setup.u_max[1], setup.u_max[1])
         x = np.column_stack([s, fp, sd, fpd, sdd, fpdd])
         u = np.column_stack([u_s, u_f])
-    return OcpGuess(t_e=t_e, x=x, u=u, f_p=float(np.max(bound.f_p)))
+    return OcpGuess(t_e=t_e, x=x, u=u, f_p=float(np.max(fp_need)))
 
 
 def cold_start(setup: OcpSetup, t_e: float = 5.0) -> OcpGuess:

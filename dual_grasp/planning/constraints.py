@@ -155,3 +155,20 @@ def path_coefficients(scene: Scene, path: Path, s: np.ndarray) -> PathCoefficien
         q=q,
         dq=dq,
     )
+
+
+def required_fp(coeffs: PathCoefficients, cones: list[FrictionCone], sd: np.ndarray, sdd: np.ndarray) -> np.ndarray:
+    """(M,) smallest f_p meeting every cone at the grid points for a given motion law.
+
+    Only f_N depends on f_p, and affinely, so each cone ‖w∘c‖ ≤ σ f_N gives the closed form
+    f_p ≥ (‖w∘c‖ − σ·f_N(f_p = 0)) / (σ·∂f_N/∂f_p).
+
+    Parameters
+    ----------
+    sd, sdd : (M,) ṡ and s̈ at the grid points.
+    """
+    ch0 = coeffs.channels(sd, sdd, np.zeros_like(sd))
+    cols = [ch0[:, i] for i in range(ch0.shape[1])]
+    dfdp = [coeffs.ff[:, i] for i in range(coeffs.ff.shape[1])]
+    need = [(np.sqrt(c.tangential_sq(cols)) - c.push(cols)) / c.push(dfdp) for c in cones]
+    return np.max(need, axis=0)

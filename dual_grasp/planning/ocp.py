@@ -9,6 +9,10 @@ State x = [σ, σ̇, σ̈] with σ = [s, f_p] (eqs 26-28), control u = σ⃛ (eq
   limits (29e) become |q_j'(s)|·ṡ ≤ q̇_max and q(t) is recovered exactly for the plan.
 * Eq 30a is integrated in closed form (constant jerk ⇒ cubic σ), so shooting gaps are exact
   polynomials, no Runge-Kutta.
+* The N interval durations are decision variables (t_e is their sum), bounded to a band
+  around t_e/N. The control class is the paper's — piecewise-constant jerk on N pieces —
+  but the switching times are free, so bang-bang jerk arcs are resolved without refining
+  the grid; the uniform grid is a special case, so the optimum can only improve.
 
 All no-slip conditions (29g) come from :mod:`dual_grasp.planning.constraints` through one
 B-spline interpolant of the coefficient table in s. Constraints are imposed at the nodes
@@ -19,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -41,6 +45,7 @@ class OcpSetup:
     u_max : (2,) jerk bounds of eq 29h [s⁻³, N s⁻³].
     qd_max : (6,) joint-speed limits of eq 29e (rad/s), the same for both robots.
     interior : constraint check points inside each interval (besides the nodes).
+    step_band : (lo, hi) bounds of each interval duration relative to t_e/N.
     max_iter, tol : IPOPT settings.
     """
 
@@ -53,6 +58,7 @@ class OcpSetup:
     u_max: np.ndarray
     qd_max: np.ndarray
     interior: int = 2
+    step_band: tuple[float, float] = (1 / 3, 3.0)
     max_iter: int = 1000
     tol: float = 1e-8
 
@@ -64,7 +70,7 @@ class OcpSetup:
 
 @dataclass(frozen=True)
 class OcpGuess:
-    """Primal initial guess: t_e, node states (N+1, 3m), controls (N, m), constant f_p."""
+    """Primal guess on the uniform grid: t_e, node states (N+1, 3m), controls (N, m), constant f_p."""
 
     t_e: float
     x: np.ndarray
@@ -82,6 +88,7 @@ class OcpResult:
     success: bool
     iterations: int
     wall_time_s: float
+    raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g
 
 
 def _step(x: ca.SX, u: ca.SX, h: ca.SX, m: int) -> ca.SX:
@@ -91,7 +98,12 @@ def _step(x: ca.SX, u: ca.SX, h: ca.SX, m: int) -> ca.SX:
 
 
 class ReducedOcp:
-    """Eq 29 on one path, built once and solvable from any initial guess."""
+    """Eq 29 on one path, built once; solve on the uniform grid, then refine the durations.
+
+    Decision vector w = [t_e, d (N), x (3m × N+1), u (m × N), f_p (constant mode)], with the
+    interval durations h_k = (t_e/N)·(1 + d_k) and Σ d_k = 0. Fixing d = 0 gives the uniform
+    grid; bounding d to ``step_band`` − 1 lets the switching times move.
+    """
 
     def __init__(self, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> None:
         t0 = time.perf_counter()
@@ -109,13 +121,15 @@ class ReducedOcp:
         inner = [_step(xs, us, hs * j / (setup.interior + 1), m) for j in range(1, setup.interior + 1)]
         kernel = ca.Function("interval", [xs, us, hs], [_step(xs, us, hs, m), ca.horzcat(*inner)])
 
-        n_w = 1 + nx * (n + 1) + m * n + (1 if m == 1 else 0)
+        self._ix = 1 + n
+        self._iu = self._ix + nx * (n + 1)
+        n_w = self._iu + m * n + (1 if m == 1 else 0)
         w = ca.MX.sym("w", n_w)
-        t_e = w[0]
-        x = ca.reshape(w[1 : 1 + nx * (n + 1)], nx, n + 1)
-        u = ca.reshape(w[1 + nx * (n + 1) : 1 + nx * (n + 1) + m * n], m, n)
-        h = t_e / n
-        x_next, x_inner = kernel.map(n)(x[:, :-1], u, ca.repmat(h, 1, n))
+        t_e, d = w[0], w[1 : 1 + n].T
+        h = t_e / n * (1 + d)  # (1, N) interval durations
+        x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
+        u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
+        x_next, x_inner = kernel.map(n)(x[:, :-1], u, h)
         pts = ca.horzcat(x, x_inner)
         fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, pts.shape[1])
         g_pts = point.map(pts.shape[1])(pts[0, :], pts[m, :], pts[2 * m, :], fp_row)
@@ -123,24 +137,23 @@ class ReducedOcp:
         if m == 2:
             fp, fpd, fpdd, jf = x[1, :-1], x[3, :-1], x[5, :-1], u[1, :]
             fp_int = h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf
-            cost = t_e + setup.k1 * ca.sum2(fp_int) + setup.k2 * h * ca.sumsqr(u)
+            cost = t_e + setup.k1 * ca.sum2(fp_int)
         else:
-            cost = t_e * (1 + setup.k1 * w[-1]) + setup.k2 * h * ca.sumsqr(u)
-        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts))
+            cost = t_e * (1 + setup.k1 * w[-1])
+        cost = cost + setup.k2 * ca.sum2(h * ca.sum1(u**2))
+        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts), ca.sum2(d))
         self._n_gap = nx * n
         self._n_pts = pts.shape[1]
         self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
         self._lbw, self._ubw = self._variable_bounds()
-        opts = {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.max_iter": setup.max_iter,
-            "ipopt.tol": setup.tol,
-            "ipopt.mu_strategy": "adaptive",
-            "ipopt.linear_solver": "mumps",
-        }
-        self._solver = ca.nlpsol("ocp", "ipopt", {"x": w, "f": cost, "g": g}, opts)
+        nlp = {"x": w, "f": cost, "g": g}
+        base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": setup.max_iter,
+                "ipopt.tol": setup.tol, "ipopt.linear_solver": "mumps"}  # fmt: skip
+        self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
+        # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
+        warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5, "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_strategy": "monotone"}  # fmt: skip
+        self._refiner = ca.nlpsol("ocp_refine", "ipopt", nlp, {**base, **warm})
         self.build_time_s = time.perf_counter() - t0
 
     # --- construction helpers -------------------------------------------------------------
@@ -163,8 +176,8 @@ class ReducedOcp:
         lo = np.r_[np.full(nc, -np.inf), np.zeros(nc), -np.ones(12), self.setup.fp_min]
         hi = np.r_[np.zeros(nc), np.full(nc, np.inf), np.ones(12), self.setup.fp_max]
         assert lo.size == per_point
-        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts)]
-        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts)]
+        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts), 0.0]
+        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts), 0.0]
         return lbg, ubg
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -183,8 +196,8 @@ class ReducedOcp:
             for row in range(m, nx):
                 lx[row, k] = ux[row, k] = 0.0
         umax = st.u_max[:m][:, None] * np.ones((m, n))
-        lo = [np.array([0.05]), lx.ravel(order="F"), (-umax).ravel(order="F")]
-        hi = [np.array([120.0]), ux.ravel(order="F"), umax.ravel(order="F")]
+        lo = [np.array([0.05]), np.zeros(n), lx.ravel(order="F"), (-umax).ravel(order="F")]
+        hi = [np.array([120.0]), np.zeros(n), ux.ravel(order="F"), umax.ravel(order="F")]
         if m == 1:
             lo.append(np.array([st.fp_min]))
             hi.append(np.array([st.fp_max]))
@@ -192,40 +205,58 @@ class ReducedOcp:
 
     # --- solving --------------------------------------------------------------------------
     def pack(self, guess: OcpGuess) -> np.ndarray:
-        """Decision vector from a guess (clipped into the variable bounds)."""
+        """Decision vector from a guess (clipped into the uniform-grid bounds)."""
         m = self.setup.m
-        parts = [np.array([guess.t_e]), guess.x[:, : 3 * m].T.ravel(order="F"), guess.u[:, :m].T.ravel(order="F")]
-        if m == 1:
-            parts.append(np.array([guess.f_p]))
+        parts = [[guess.t_e], np.zeros(self.setup.intervals), guess.x[:, : 3 * m].T.ravel(order="F"),
+                 guess.u[:, :m].T.ravel(order="F")] + ([[guess.f_p]] if m == 1 else [])  # fmt: skip
         return np.clip(np.concatenate(parts), self._lbw, self._ubw)
 
     def solve(self, guess: OcpGuess, progress: Callable[[str], None] | None = None) -> OcpResult:
-        """Run IPOPT from ``guess``; failure is a normal result (``success`` False)."""
+        """IPOPT on the uniform grid from ``guess``; failure is a normal result."""
+        sol, wall = self._run(self._solver, self.pack(guess), self._lbw, self._ubw)
+        return self._result(sol, self._solver.stats(), wall, "uniform grid", progress)
+
+    def refine(self, uniform: OcpResult, progress: Callable[[str], None] | None = None) -> OcpResult:
+        """Free the interval durations within ``step_band``, starting from the uniform optimum."""
+        lo, hi = self.setup.step_band
+        lbw, ubw = self._lbw.copy(), self._ubw.copy()
+        n = self.setup.intervals
+        lbw[1 : 1 + n], ubw[1 : 1 + n] = lo - 1.0, hi - 1.0
+        sol, wall = self._run(self._refiner, uniform.raw["x"], lbw, ubw, uniform.raw)
+        return self._result(sol, self._refiner.stats(), wall, "free switching times", progress)
+
+    def _run(self, solver: ca.Function, x0: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
+             duals: dict[str, np.ndarray] | None = None) -> tuple[dict, float]:  # fmt: skip
         t0 = time.perf_counter()
-        sol = self._solver(x0=self.pack(guess), lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg)
-        wall = time.perf_counter() - t0
-        stats = self._solver.stats()
+        args = {"x0": x0, "lbx": lbw, "ubx": ubw, "lbg": self._lbg, "ubg": self._ubg}
+        if duals:
+            args.update(lam_x0=duals["lam_x"], lam_g0=duals["lam_g"])
+        sol = solver(**args)
+        return sol, time.perf_counter() - t0
+
+    def _result(self, sol: dict, stats: dict, wall: float, what: str,
+                progress: Callable[[str], None] | None) -> OcpResult:  # fmt: skip
         w = np.asarray(sol["x"]).ravel()
         st = self.setup
         n, m = st.intervals, st.m
         nx = 3 * m
-        t_e = float(w[0])
-        x = w[1 : 1 + nx * (n + 1)].reshape((nx, n + 1), order="F")
-        u = w[1 + nx * (n + 1) : 1 + nx * (n + 1) + m * n].reshape((m, n), order="F")
+        durations = w[0] / n * (1 + w[1 : 1 + n])
+        x = w[self._ix : self._iu].reshape((nx, n + 1), order="F")
+        u = w[self._iu : self._iu + m * n].reshape((m, n), order="F")
         if m == 1:
-            fp = float(w[-1])
-            x0 = np.array([[0.0, fp], [0.0, 0.0], [0.0, 0.0]])
+            x0 = np.array([[0.0, w[-1]], [0.0, 0.0], [0.0, 0.0]])
             u2 = np.column_stack([u[0], np.zeros(n)])
         else:
             x0 = x[:, 0].reshape(3, 2)
             u2 = u.T
         if progress:
-            progress(f"IPOPT {stats['return_status']} after {stats['iter_count']} iterations in {wall:.2f} s")
+            progress(f"IPOPT ({what}): {stats['return_status']} after {stats['iter_count']} iterations in {wall:.2f} s")
         return OcpResult(
-            profile=JerkProfile(t_e=t_e, x0=x0, u=u2),
+            profile=JerkProfile(durations, x0, u2),
             objective=float(sol["f"]),
             status=str(stats["return_status"]),
             success=bool(stats["success"]),
             iterations=int(stats["iter_count"]),
             wall_time_s=wall,
+            raw={k: np.asarray(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")},
         )

@@ -167,7 +167,7 @@ class PlainOcp:
             x0p = xs[:6, 0].reshape(3, 2)
             u2 = us.T
         return OcpResult(
-            profile=JerkProfile(t_e=float(w[0]), x0=x0p, u=u2),
+            profile=JerkProfile.uniform(float(w[0]), x0p, u2),
             objective=float(sol["f"]),
             status=str(stats["return_status"]),
             success=bool(stats["success"]),

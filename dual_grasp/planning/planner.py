@@ -9,6 +9,7 @@ tolerance is never returned.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from dual_grasp.planning.constraints import (
     friction_cones,
     path_coefficients,
 )
-from dual_grasp.planning.ocp import OcpResult, OcpSetup, ReducedOcp
+from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
 from dual_grasp.planning.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.planning.trajectory import uniform_grid
 
@@ -47,6 +48,7 @@ class PlanOptions:
     k1, k2 : cost weights of eq 29a.
     intervals : shooting intervals N.
     warm_start : start IPOPT from the convex bound (else from the plain cold guess).
+    refine : after the uniform-grid optimum, free the interval durations (switching times).
     grid_points : s-grid of the constraint coefficient table and of the bound.
     interior : constraint check points inside each shooting interval (None: enough for about
         150 checks along the motion, at least 2, so coarse grids are checked as densely).
@@ -60,6 +62,7 @@ class PlanOptions:
     k2: float | None = None
     intervals: int | None = None
     warm_start: bool = True
+    refine: bool = True
     grid_points: int = 241
     interior: int | None = None
     max_dt: float = 0.004
@@ -67,7 +70,7 @@ class PlanOptions:
     max_iter: int = 1000
 
 
-DEFAULT_INTERVALS = 60
+DEFAULT_INTERVALS = 40
 WARM_SLOWDOWN = 1.25  # the jerk limit makes the optimum this much slower than the bound
 
 
@@ -159,8 +162,8 @@ def plan_grasp(
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
     ocp = ReducedOcp(coeffs, cones, setup)
     say(f"OCP built in {ocp.build_time_s:.2f} s; solving with IPOPT ...")
-    guess = warm_start(bound, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
-    res = ocp.solve(guess, say)
+    guess = warm_start(bound, coeffs, cones, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
+    res = solve_ocp(ocp, guess, opts.refine, say)
     if not res.success:
         raise SolverError(
             res.status,
@@ -179,6 +182,23 @@ def plan_grasp(
     say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
         f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
     return plan
+
+
+def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, refine: bool, say: Progress) -> OcpResult:
+    """Uniform-grid solve, then (optionally) the free-switching-time refinement.
+
+    The refinement starts from the uniform optimum, which is feasible for it, so it is kept
+    only when it converged to a lower objective; the reported iterations and wall time are
+    those of both stages together.
+    """
+    res = ocp.solve(guess, say)
+    if not (refine and res.success):
+        return res
+    fine = ocp.refine(res, say)
+    best = fine if fine.success and fine.objective <= res.objective else res
+    return dataclasses.replace(
+        best, iterations=res.iterations + fine.iterations, wall_time_s=res.wall_time_s + fine.wall_time_s
+    )
 
 
 def sample_plan(

@@ -31,29 +31,39 @@ def step(x: np.ndarray, u: np.ndarray, h: float | np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class JerkProfile:
-    """Piecewise-constant jerk on a uniform grid of N intervals over [0, t_e].
+    """Piecewise-constant jerk on N intervals of given durations.
 
     Attributes
     ----------
-    t_e : final time (s).
+    durations : (N,) interval lengths (s); t_e is their sum.
     x0 : (3, m) initial [σ, σ̇, σ̈] of the m channels.
     u : (N, m) jerk per interval.
     """
 
-    t_e: float
+    durations: np.ndarray
     x0: np.ndarray
     u: np.ndarray
 
+    @classmethod
+    def uniform(cls, t_e: float, x0: np.ndarray, u: np.ndarray) -> JerkProfile:
+        """N = len(u) equal intervals over [0, t_e]."""
+        return cls(np.full(u.shape[0], t_e / u.shape[0]), x0, u)
+
     @property
-    def h(self) -> float:
-        """Interval length (s)."""
-        return self.t_e / self.u.shape[0]
+    def t_e(self) -> float:
+        """Final time (s)."""
+        return float(np.sum(self.durations))
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(N,) start time of each interval (s)."""
+        return np.r_[0.0, np.cumsum(self.durations)[:-1]]
 
     def nodes(self) -> np.ndarray:
         """(N+1, 3, m) states at the interval boundaries, integrated exactly."""
         xs = [self.x0]
-        for uk in self.u:
-            xs.append(step(xs[-1], uk, self.h))
+        for uk, hk in zip(self.u, self.durations, strict=True):
+            xs.append(step(xs[-1], uk, hk))
         return np.stack(xs)
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -69,10 +79,10 @@ class JerkProfile:
         u : (n, m) jerk active at t (that of the interval t lies in).
         """
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.t_e)
-        n_int = self.u.shape[0]
-        k = np.minimum((t / self.h).astype(int), n_int - 1)
+        starts = self.starts
+        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, self.u.shape[0] - 1)
         xn = self.nodes()
-        return step(xn[k], self.u[k], t - k * self.h), self.u[k]
+        return step(xn[k], self.u[k], t - starts[k]), self.u[k]
 
 
 def uniform_grid(t_e: float, max_dt: float = 0.004) -> np.ndarray:

@@ -74,7 +74,7 @@ DEFAULT_INTERVALS = 40
 WARM_SLOWDOWN = 1.25  # the jerk limit makes the optimum this much slower than the bound
 
 
-def _check_request(scene: Scene, mode: str, opts: PlanOptions) -> tuple[str, int, float, float]:
+def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tuple[str, int, float, float]:
     if mode not in FP_MODES:
         raise ConfigError("fp_mode", f"must be one of {', '.join(FP_MODES)}, got {mode!r}")
     model = opts.friction_model or scene.friction_model
@@ -90,14 +90,18 @@ def _check_request(scene: Scene, mode: str, opts: PlanOptions) -> tuple[str, int
             raise ConfigError(name, f"must be a finite number ≥ 0, got {v!r}")
     if not 0 < opts.max_dt <= 0.004:
         raise ConfigError("max_dt", "the plan's sample period must be in (0, 0.004] s")
-    fp_static = grasp.static_fp_min(scene, model)
+    # The box rests at both ends of the path (29c-d), in the orientations θ(0) and θ(1).
+    rest = path.theta(np.array([0.0, 1.0]))
+
+    def static(m: str) -> float:
+        return max(grasp.static_fp_min(scene, m, theta) for theta in rest)
+
+    fp_static = static(model)
     if scene.fp_max < fp_static:
-        paper = grasp.static_fp_min(scene, "paper")
-        ls = grasp.static_fp_min(scene, "limit_surface")
         raise PhysicsError(
-            f"holding the box at rest needs f_p ≥ {ls:.1f} N with the limit-surface model "
-            f"({paper:.1f} N = m_b·g/(2μ*) with the paper's) but fp_max = {scene.fp_max:g} N: "
-            f"raise limits.fp_max above {fp_static:.1f} N, or lower the mass / raise μ"
+            f"holding the box at rest needs f_p ≥ {static('limit_surface'):.1f} N with the limit-surface model "
+            f"({static('paper'):.1f} N with the paper's; m_b·g/(2μ*) when gravity is tangential) but "
+            f"fp_max = {scene.fp_max:g} N: raise limits.fp_max above {fp_static:.1f} N, or lower the mass / raise μ"
         )
     return model, n, k1, k2
 
@@ -120,7 +124,7 @@ def _interior(opts: PlanOptions, n: int) -> int:
 
 def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
     """Validate a request and tabulate its constraint coefficients (IK, reachability)."""
-    model, n, k1, k2 = _check_request(scene, mode, opts)
+    model, n, k1, k2 = _check_request(scene, path, mode, opts)
     coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
     setup = OcpSetup(
         mode=mode, intervals=n, k1=k1, k2=k2, fp_min=scene.fp_min, fp_max=scene.fp_max,

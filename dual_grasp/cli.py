@@ -27,6 +27,7 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--intervals", type=int, help="shooting intervals N (default 40)")
     p.add_argument("--cold", action="store_true", help="start IPOPT from the plain guess, not the convex bound")
     p.add_argument("--uniform", action="store_true", help="keep the uniform time grid (skip freeing switching times)")
+    p.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit (default 1000)")
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -40,7 +41,7 @@ def _plan(args: argparse.Namespace) -> int:
     path = motion_path(args.motion) if args.motion else load_path(args.path)
     opts = PlanOptions(
         friction_model=args.friction, k1=args.k1, k2=args.k2, intervals=args.intervals, warm_start=not args.cold,
-        refine=not args.uniform,
+        refine=not args.uniform, max_iter=args.max_iter,
     )
     plan = plan_grasp(scene, path, args.fp_mode, opts, progress=lambda msg: print(f"  {msg}", flush=True))
     out = FsPath(args.out)

@@ -230,11 +230,11 @@ class Path:
             t = np.array(knots, dtype=float)
             if t.ndim != 1 or t.size != count + degree + 1:
                 raise ConfigError("knots", f"{where}must have {count + degree + 1} entries "
-                                  f"(control points + degree + 1), got {t.size}")
+                                  f"(control points + degree + 1), got {t.size}; or give null for clamped uniform")
             if not np.all(np.isfinite(t)):
                 raise ConfigError("knots", f"{where}must be finite")
             if np.any(np.diff(t) < 0):
-                raise ConfigError("knots", f"{where}must be non-decreasing")
+                raise ConfigError("knots", f"{where}must be non-decreasing; sort them, or give null (clamped uniform)")
             if np.any(t[: degree + 1] != 0.0) or np.any(t[-degree - 1:] != 1.0):
                 raise ConfigError("knots", f"{where}must be clamped: the first and last {degree + 1} knots "
                                   "must equal 0 and 1")
@@ -261,7 +261,7 @@ class Path:
                 raise ConfigError(key, f"unknown key in {source}; allowed: {', '.join(_KEYS)}")
         for key, required in _KEYS.items():
             if required and key not in d:
-                raise ConfigError(key, f"missing key in {source}")
+                raise ConfigError(key, f"missing key in {source}; add it (config/paths/*.yaml show the format)")
         if not isinstance(d["name"], str):
             raise ConfigError("name", f"must be a string, got {type(d['name']).__name__}")
         p = _points(d["position_control_points"], "position_control_points")

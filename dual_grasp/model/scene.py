@@ -98,6 +98,19 @@ _YAML_KEY: dict[str, str] = {
 }
 
 
+# Values that must be > 0, with the physics that says so (the error message's explanation).
+_POSITIVE: dict[str, str] = {
+    "mass": "the palms carry the weight m_b·g of a real box (kg); give its measured mass",
+    "mu": "the palms hold the box by friction alone, and with μ ≤ 0 no squeeze carries any tangential "
+          "load; give the palm-box coefficient (rubber on cardboard ≈ tan 28° = 0.53)",
+    "contact_radius": "the disc's torsional friction μ_t* = (2/3)·μ*·R vanishes with R, so nothing resists "
+                      "the torsion e_x·m_b·g/2; give the palm disc radius (m)",
+    "g": "gravity is [0, 0, -g] in F_0 (m/s²); give 9.81",
+    "fp_max": "it bounds the squeeze f_p (N), which must exceed the static minimum m_b·g/(2μ*); "
+              "give the largest squeeze the box survives",
+}
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Scene:
     """Everything the grasp model, planner, controller and simulator share (eqs 1-16 parameters).
@@ -241,11 +254,9 @@ class Scene:
                      "fp_min", "fp_max", "k1", "k2", "inertia", "box_size", "R_bl", "u_max", "qd_max", "qd_hw_max"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ConfigError(_YAML_KEY[name], "must be finite (no NaN/inf)")
-        for name, what in (("mass", "the box mass"), ("mu", "the friction coefficient"),
-                           ("contact_radius", "the palm disc radius"), ("g", "gravity"),
-                           ("fp_max", "the largest squeeze force")):
+        for name, why in _POSITIVE.items():
             if getattr(self, name) <= 0:
-                raise ConfigError(_YAML_KEY[name], f"{what} must be > 0, got {getattr(self, name)}")
+                raise ConfigError(_YAML_KEY[name], f"must be > 0, got {getattr(self, name)}: {why}")
         if not 0 < self.safety_factor <= 1:
             raise ConfigError("friction.safety_factor", f"must be in (0, 1], got {self.safety_factor}")
         for name in ("palm_thickness", "fp_min", "k1", "k2"):
@@ -318,7 +329,7 @@ def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
             raise ConfigError(f"{prefix}{key}", f"unknown key; allowed here: {', '.join(expected)}")
     for key in expected:
         if key not in d:
-            raise ConfigError(f"{prefix}{key}", "missing key")
+            raise ConfigError(f"{prefix}{key}", "missing key; add it (config/scene.yaml lists every key with its unit)")
 
 
 def _number(v: Any, where: str) -> float:

@@ -83,6 +83,8 @@ def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tu
     n = DEFAULT_INTERVALS if opts.intervals is None else opts.intervals
     if not isinstance(n, int) or not 4 <= n <= MAX_INTERVALS:
         raise ConfigError("intervals", f"must be an integer in [4, {MAX_INTERVALS}], got {n!r}")
+    if isinstance(opts.max_iter, bool) or not isinstance(opts.max_iter, int) or opts.max_iter < 1:
+        raise ConfigError("max_iter", f"the IPOPT iteration limit must be an integer >= 1, got {opts.max_iter!r}")
     k1 = scene.k1 if opts.k1 is None else opts.k1
     k2 = scene.k2 if opts.k2 is None else opts.k2
     for name, v in (("k1", k1), ("k2", k2)):

@@ -14,11 +14,16 @@ convention, the environment on the tool (+1, docs/sim.md).
 
 Parameters: ``side`` ('left' | 'right'), ``scene_file`` ('' = shipped), ``gains_file``
 ('' = shipped config/admittance.yaml), ``rate`` (Hz, 500), ``trigger`` ('timer' | 'joint_states':
-step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (+1 | −1).
+step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (+1 | −1),
+``state_decimation`` (publish AdmittanceState every N-th step and on every state change; 1).
+
+Joint states and wrenches are subscribed raw and the command published as bytes through
+:mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget, docs/sim.md).
 """
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 
 import numpy as np
@@ -34,6 +39,7 @@ from dual_grasp.control import AdmittanceController, State, load_gains
 from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
@@ -56,6 +62,9 @@ class AdmittanceNode(Node):
         rate = float(self.declare_parameter("rate", 500.0).value)
         trigger = self.declare_parameter("trigger", "timer").value
         self.wrench_sign = float(self.declare_parameter("wrench_sign", 1.0).value)
+        self._decimation = int(self.declare_parameter("state_decimation", 1).value)
+        if self._decimation < 1:
+            raise ConfigError("state_decimation", f"must be >= 1, got {self._decimation}")
         if trigger not in ("timer", "joint_states"):
             raise ConfigError("trigger", f"must be 'timer' or 'joint_states', got {trigger!r}")
         if not rate > 0:
@@ -68,6 +77,9 @@ class AdmittanceNode(Node):
                                          load_gains(gains_file or None))
         self.dt = 1.0 / rate
         self._names = joint_names(side)
+        self._index: tuple[tuple[str, ...], list[int] | None] = ((), None)  # names of the last message -> ours
+        self._steps = 0
+        self._last_state = -1
         self._q: np.ndarray | None = None
         self._t_q = -np.inf
         self._wrench = {s: np.full(6, np.nan) for s in SIDES}
@@ -76,14 +88,14 @@ class AdmittanceNode(Node):
         self.pub_cmd = self.create_publisher(Float64MultiArray, f"/{side}/forward_velocity_controller/commands", 10)
         self.pub_state = self.create_publisher(AdmittanceState, f"/{side}/admittance/state", 10)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
-        self.create_subscription(JointState, f"/{side}/joint_states", self._on_joints, qos_profile_sensor_data)
+        self.create_subscription(JointState, f"/{side}/joint_states", self._on_joints, qos_profile_sensor_data,
+                                 raw=True)
         for s in SIDES:
             self.create_subscription(WrenchStamped, f"/{s}/force_torque_sensor_broadcaster/wrench",
-                                     lambda msg, s=s: self._on_wrench(s, msg), qos_profile_sensor_data)
+                                     lambda data, s=s: self._on_wrench(s, data), qos_profile_sensor_data, raw=True)
         self._step_on_joints = trigger == "joint_states"
         if not self._step_on_joints:
             self.create_timer(self.dt, self._on_timer)
-        self._cmd = Float64MultiArray()
         self._state = AdmittanceState()
         self._state.side = side
         self._state.header.frame_id = "world"
@@ -100,23 +112,30 @@ class AdmittanceNode(Node):
         self.ctrl.load_plan(plan, _seconds(msg.header.stamp))
         self.get_logger().info(f"plan {plan.motion!r} loaded, s = 0 at t = {_seconds(msg.header.stamp):.3f} s")
 
-    def _on_joints(self, msg: JointState) -> None:
+    def _on_joints(self, data: bytes) -> None:
         try:
-            idx = [list(msg.name).index(n) for n in self._names]
-            self._q = np.array([msg.position[i] for i in idx])
-        except (ValueError, IndexError):
-            self._q = np.full(6, np.nan)
+            t_ns, names, pos = cdr.decode_joint_state(data)
+            if names != self._index[0]:
+                self._index = (names, [names.index(n) for n in self._names] if set(self._names) <= set(names)
+                               else None)
+            idx = self._index[1]
+            self._q = np.array([pos[i] for i in idx]) if idx is not None else np.full(6, np.nan)
+        except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+            t_ns, self._q = 0, np.full(6, np.nan)
         if self._step_on_joints:  # lockstep: the simulator's stamps are the clock
-            self._t_q = _seconds(msg.header.stamp)
+            self._t_q = t_ns * 1e-9
             self._step_if_complete()
         else:
             self._t_q = self._now()
 
-    def _on_wrench(self, side: str, msg: WrenchStamped) -> None:
-        f, t = msg.wrench.force, msg.wrench.torque
-        self._wrench[side] = self.wrench_sign * np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+    def _on_wrench(self, side: str, data: bytes) -> None:
+        try:
+            t_ns, w = cdr.decode_wrench_stamped(data)
+            self._wrench[side] = self.wrench_sign * np.array(w)
+        except (ValueError, struct.error):
+            t_ns, self._wrench[side] = 0, np.full(6, np.nan)
         if self._step_on_joints:
-            self._t_w[side] = _seconds(msg.header.stamp)
+            self._t_w[side] = t_ns * 1e-9
             self._step_if_complete()
         else:
             self._t_w[side] = self._now()
@@ -133,14 +152,18 @@ class AdmittanceNode(Node):
         q = self._q if self._q is not None else np.full(6, np.nan)
         cmd = self.ctrl.step(t, q, self._wrench["left"], self._wrench["right"], None,
                              (self._t_q, self._t_w["left"], self._t_w["right"]))
-        self._cmd.data = [float(x) for x in cmd.qd]
-        self.pub_cmd.publish(self._cmd)
+        qd = cmd.qd.tolist()
+        self.pub_cmd.publish(cdr.encode_float64_array(qd))
+        self._steps += 1
+        if int(cmd.state) == self._last_state and self._steps % self._decimation:
+            return
+        self._last_state = int(cmd.state)
         st = self._state
-        st.header.stamp = self.get_clock().now().to_msg()
+        st.header.stamp.sec, st.header.stamp.nanosec = cdr.split_ns(round(t * 1e9))
         st.state = int(cmd.state)
         st.state_name = State(cmd.state).name
         st.reason = cmd.reason
-        st.commanded_qd = self._cmd.data
+        st.commanded_qd = qd
         d = cmd.diagnostics
         if d is not None:
             st.s = float(d.s)

@@ -8,6 +8,9 @@ convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/conta
 (palm on object, F_0, about the contact point), and takes
 ``/<side>/forward_velocity_controller/commands``.
 
+The 500 Hz topics are published as serialized bytes and the commands subscribed raw, through the
+codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects, see docs/sim.md "Speed").
+
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
 answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);
 ``realtime`` — a 500 Hz wall-clock timer steps with the latest commands.
@@ -16,10 +19,11 @@ Parameters: ``mode``, ``scene_file`` ('' = shipped).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 
+import mujoco
 import numpy as np
-from builtin_interfaces.msg import Time
 from dual_grasp_msgs.msg import GraspPlan
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
@@ -33,17 +37,13 @@ from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
-
-
-def _stamp(t: float) -> Time:
-    sec = int(np.floor(t))
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
 
 
 class FakeHardwareNode(Node):
@@ -68,14 +68,19 @@ class FakeHardwareNode(Node):
         self.pub_pose = self.create_publisher(PoseStamped, "/sim/object_pose", 10)
         for s in SIDES:
             self.create_subscription(Float64MultiArray, f"/{s}/forward_velocity_controller/commands",
-                                     lambda msg, s=s: self._on_command(s, msg), 10)
+                                     lambda data, s=s: self._on_command(s, data), 10, raw=True)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
-        self._names = {s: joint_names(s) for s in SIDES}
+        self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in SIDES}
+        self._ft = {s: cdr.WrenchStampedCodec(f"{s}_palm") for s in SIDES}
+        self._cw = cdr.WrenchStampedCodec("world")
+        self._pose = cdr.PoseStampedCodec("world")
+        self._quat = np.zeros(4)
         if self.mode == "realtime":
             self.create_timer(0.002, self._step)
         else:
             self.create_timer(0.05, self._kick)  # re-publish while a controller has not answered yet
-        self.pub_clock.publish(Clock(clock=_stamp(0.0)))
+        self.pub_clock.publish(cdr.encode_clock(0, 0))
+        self.steps = 0  # physics steps taken (benchmarks read it)
 
     def _on_plan(self, msg: GraspPlan) -> None:
         if self.sim is not None:
@@ -94,8 +99,11 @@ class FakeHardwareNode(Node):
         self.get_logger().info(f"scene built for {plan.motion!r}; support removed at t = {self.t_release:.3f} s")
         self._publish(self.sim.readings())
 
-    def _on_command(self, side: str, msg: Float64MultiArray) -> None:
-        qd = np.asarray(msg.data, dtype=float)
+    def _on_command(self, side: str, data: bytes) -> None:
+        try:
+            qd = np.array(cdr.decode_float64_array(data))
+        except (ValueError, struct.error):
+            qd = np.zeros(0)
         self._qd[side] = qd if qd.shape == (6,) and np.all(np.isfinite(qd)) else np.zeros(6)
         self._answered[side] = True
         if self.mode == "lockstep" and all(self._answered.values()):
@@ -113,47 +121,20 @@ class FakeHardwareNode(Node):
         if self.sim.supported and self.sim.t >= self.t_release:
             self.sim.release_support()
         self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
+        self.steps += 1
 
     def _publish(self, r: Readings) -> None:
-        stamp = _stamp(r.t)
-        self.pub_clock.publish(Clock(clock=stamp))
+        sec, nsec = cdr.split_ns(round(r.t * 1e9))
+        self.pub_clock.publish(cdr.encode_clock(sec, nsec))
         for s in SIDES:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
-            self.pub_ft[s].publish(_wrench_msg(stamp, f"{s}_palm", r.wrench[s]))
-            self.pub_cw[s].publish(_wrench_msg(stamp, "world", r.contact_wrench[s]))
-        pose = PoseStamped()
-        pose.header.stamp = stamp
-        pose.header.frame_id = "world"
+            self.pub_ft[s].publish(self._ft[s].encode(sec, nsec, r.wrench[s].tolist()))
+            self.pub_cw[s].publish(self._cw.encode(sec, nsec, r.contact_wrench[s].tolist()))
         p = r.object_pose
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(x) for x in p[:3, 3])
-        w, x, y, z = _quat(p[:3, :3])
-        pose.pose.orientation.w, pose.pose.orientation.x = w, x
-        pose.pose.orientation.y, pose.pose.orientation.z = y, z
-        self.pub_pose.publish(pose)
+        mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(p[:3, :3]).ravel())
+        w, x, y, z = self._quat.tolist()
+        self.pub_pose.publish(self._pose.encode(sec, nsec, p[:3, 3].tolist(), (x, y, z, w)))
         for s in SIDES:
-            js = JointState()
-            js.header.stamp = stamp
-            js.name = self._names[s]
-            js.position = [float(v) for v in r.q[s]]
-            js.velocity = [float(v) for v in r.qd[s]]
-            self.pub_js[s].publish(js)
-
-
-def _wrench_msg(stamp: Time, frame: str, w: np.ndarray) -> WrenchStamped:
-    m = WrenchStamped()
-    m.header.stamp = stamp
-    m.header.frame_id = frame
-    f, t = m.wrench.force, m.wrench.torque
-    f.x, f.y, f.z = float(w[0]), float(w[1]), float(w[2])
-    t.x, t.y, t.z = float(w[3]), float(w[4]), float(w[5])
-    return m
-
-
-def _quat(R: np.ndarray) -> tuple[float, float, float, float]:
-    import mujoco
-
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).ravel())
-    return float(q[0]), float(q[1]), float(q[2]), float(q[3])
+            self.pub_js[s].publish(self._js[s].encode(sec, nsec, r.q[s].tolist(), r.qd[s].tolist()))
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -131,8 +131,8 @@ class Simulator:
 
     def check_warnings(self) -> None:
         """Raise :class:`SimulatorWarning` if MuJoCo has counted any warning since the reset."""
-        counts = [int(w.number) for w in self.data.warning]
-        if any(counts):
+        counts = self.data.warning.number  # one array read (~2 µs); iterating the structs costs ~90 µs
+        if counts.any():
             kinds = [mujoco.mjtWarning(i).name for i, c in enumerate(counts) if c]
             raise SimulatorWarning(f"MuJoCo warnings at t = {self.t:.3f} s: {', '.join(kinds)}")
 
@@ -212,7 +212,7 @@ class Simulator:
         c = self._payload_com[side]
         out = np.empty(6)
         out[:3] = -f_parent - w
-        out[3:] = -t_parent - np.cross(c, w)
+        out[3:] = -t_parent - (c[1] * w[2] - c[2] * w[1], c[2] * w[0] - c[0] * w[2], c[0] * w[1] - c[1] * w[0])
         return out
 
     def _contact(self, side: str) -> tuple[np.ndarray, np.ndarray]:

@@ -58,7 +58,7 @@ class OcpSetup:
     u_max: np.ndarray
     qd_max: np.ndarray
     interior: int = 2
-    step_band: tuple[float, float] = (1 / 3, 3.0)
+    step_band: tuple[float, float] = (0.5, 2.0)
     max_iter: int = 1000
     tol: float = 1e-8
 
@@ -100,9 +100,11 @@ def _step(x: ca.SX, u: ca.SX, h: ca.SX, m: int) -> ca.SX:
 class ReducedOcp:
     """Eq 29 on one path, built once; solve on the uniform grid, then refine the durations.
 
-    Decision vector w = [t_e, d (N), x (3m × N+1), u (m × N), f_p (constant mode)], with the
-    interval durations h_k = (t_e/N)·(1 + d_k) and Σ d_k = 0. Fixing d = 0 gives the uniform
-    grid; bounding d to ``step_band`` − 1 lets the switching times move.
+    Decision vector w = [h (N), x (3m × N+1), u (m × N), f_p (constant mode)] with the
+    interval durations h and t_e = Σh. The uniform grid ties neighbours by h_{k+1} = h_k;
+    the refinement drops those rows and bounds each h_k to ``step_band`` × its uniform value.
+    Every row and column of the constraint Jacobian stays sparse (a shared t_e variable or a
+    Σh row would be dense and multiply the cost of each derivative evaluation).
     """
 
     def __init__(self, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> None:
@@ -121,12 +123,12 @@ class ReducedOcp:
         inner = [_step(xs, us, hs * j / (setup.interior + 1), m) for j in range(1, setup.interior + 1)]
         kernel = ca.Function("interval", [xs, us, hs], [_step(xs, us, hs, m), ca.horzcat(*inner)])
 
-        self._ix = 1 + n
+        self._ix = n
         self._iu = self._ix + nx * (n + 1)
         n_w = self._iu + m * n + (1 if m == 1 else 0)
         w = ca.MX.sym("w", n_w)
-        t_e, d = w[0], w[1 : 1 + n].T
-        h = t_e / n * (1 + d)  # (1, N) interval durations
+        h = w[:n].T  # (1, N) interval durations
+        t_e = ca.sum2(h)
         x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
         u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
         x_next, x_inner = kernel.map(n)(x[:, :-1], u, h)
@@ -141,7 +143,7 @@ class ReducedOcp:
         else:
             cost = t_e * (1 + setup.k1 * w[-1])
         cost = cost + setup.k2 * ca.sum2(h * ca.sum1(u**2))
-        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts), ca.sum2(d))
+        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts), (h[1:] - h[:-1]).T)
         self._n_gap = nx * n
         self._n_pts = pts.shape[1]
         self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
@@ -151,7 +153,7 @@ class ReducedOcp:
                 "ipopt.tol": setup.tol, "ipopt.linear_solver": "mumps"}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
         # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
-        warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5, "ipopt.warm_start_bound_push": 1e-9,
+        warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
                 "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_strategy": "monotone"}  # fmt: skip
         self._refiner = ca.nlpsol("ocp_refine", "ipopt", nlp, {**base, **warm})
         self.build_time_s = time.perf_counter() - t0
@@ -176,8 +178,9 @@ class ReducedOcp:
         lo = np.r_[np.full(nc, -np.inf), np.zeros(nc), -np.ones(12), self.setup.fp_min]
         hi = np.r_[np.zeros(nc), np.full(nc, np.inf), np.ones(12), self.setup.fp_max]
         assert lo.size == per_point
-        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts), 0.0]
-        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts), 0.0]
+        n_tie = self.setup.intervals - 1  # h_{k+1} - h_k = 0 on the uniform grid
+        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts), np.zeros(n_tie)]
+        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts), np.zeros(n_tie)]
         return lbg, ubg
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -196,8 +199,8 @@ class ReducedOcp:
             for row in range(m, nx):
                 lx[row, k] = ux[row, k] = 0.0
         umax = st.u_max[:m][:, None] * np.ones((m, n))
-        lo = [np.array([0.05]), np.zeros(n), lx.ravel(order="F"), (-umax).ravel(order="F")]
-        hi = [np.array([120.0]), np.zeros(n), ux.ravel(order="F"), umax.ravel(order="F")]
+        lo = [np.full(n, 1e-3), lx.ravel(order="F"), (-umax).ravel(order="F")]
+        hi = [np.full(n, 120.0 / n), ux.ravel(order="F"), umax.ravel(order="F")]
         if m == 1:
             lo.append(np.array([st.fp_min]))
             hi.append(np.array([st.fp_max]))
@@ -207,28 +210,35 @@ class ReducedOcp:
     def pack(self, guess: OcpGuess) -> np.ndarray:
         """Decision vector from a guess (clipped into the uniform-grid bounds)."""
         m = self.setup.m
-        parts = [[guess.t_e], np.zeros(self.setup.intervals), guess.x[:, : 3 * m].T.ravel(order="F"),
-                 guess.u[:, :m].T.ravel(order="F")] + ([[guess.f_p]] if m == 1 else [])  # fmt: skip
+        n = self.setup.intervals
+        parts = [np.full(n, guess.t_e / n), guess.x[:, : 3 * m].T.ravel(order="F"), guess.u[:, :m].T.ravel(order="F")]
+        parts += [[guess.f_p]] if m == 1 else []
         return np.clip(np.concatenate(parts), self._lbw, self._ubw)
 
     def solve(self, guess: OcpGuess, progress: Callable[[str], None] | None = None) -> OcpResult:
         """IPOPT on the uniform grid from ``guess``; failure is a normal result."""
-        sol, wall = self._run(self._solver, self.pack(guess), self._lbw, self._ubw)
+        sol, wall = self._run(self._solver, self.pack(guess), self._lbw, self._ubw, self._lbg, self._ubg)
         return self._result(sol, self._solver.stats(), wall, "uniform grid", progress)
 
     def refine(self, uniform: OcpResult, progress: Callable[[str], None] | None = None) -> OcpResult:
-        """Free the interval durations within ``step_band``, starting from the uniform optimum."""
+        """Free the interval durations within ``step_band`` × their uniform value, from the uniform optimum."""
         lo, hi = self.setup.step_band
-        lbw, ubw = self._lbw.copy(), self._ubw.copy()
         n = self.setup.intervals
-        lbw[1 : 1 + n], ubw[1 : 1 + n] = lo - 1.0, hi - 1.0
-        sol, wall = self._run(self._refiner, uniform.raw["x"], lbw, ubw, uniform.raw)
+        lbw, ubw = self._lbw.copy(), self._ubw.copy()
+        h0 = uniform.raw["x"][:n]
+        lbw[:n], ubw[:n] = lo * h0, hi * h0
+        lbg, ubg = self._lbg.copy(), self._ubg.copy()
+        lbg[-(n - 1) :], ubg[-(n - 1) :] = -np.inf, np.inf  # untie the durations
+        duals = dict(uniform.raw)
+        duals["lam_g"] = duals["lam_g"].copy()
+        duals["lam_g"][-(n - 1) :] = 0.0  # the untied rows no longer act
+        sol, wall = self._run(self._refiner, uniform.raw["x"], lbw, ubw, lbg, ubg, duals)
         return self._result(sol, self._refiner.stats(), wall, "free switching times", progress)
 
-    def _run(self, solver: ca.Function, x0: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
-             duals: dict[str, np.ndarray] | None = None) -> tuple[dict, float]:  # fmt: skip
+    def _run(self, solver: ca.Function, x0: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, lbg: np.ndarray,
+             ubg: np.ndarray, duals: dict[str, np.ndarray] | None = None) -> tuple[dict, float]:  # fmt: skip
         t0 = time.perf_counter()
-        args = {"x0": x0, "lbx": lbw, "ubx": ubw, "lbg": self._lbg, "ubg": self._ubg}
+        args = {"x0": x0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg}
         if duals:
             args.update(lam_x0=duals["lam_x"], lam_g0=duals["lam_g"])
         sol = solver(**args)
@@ -240,7 +250,7 @@ class ReducedOcp:
         st = self.setup
         n, m = st.intervals, st.m
         nx = 3 * m
-        durations = w[0] / n * (1 + w[1 : 1 + n])
+        durations = w[:n]
         x = w[self._ix : self._iu].reshape((nx, n + 1), order="F")
         u = w[self._iu : self._iu + m * n].reshape((m, n), order="F")
         if m == 1:

@@ -78,7 +78,8 @@ class AdmittanceNode(Node):
         self.dt = 1.0 / rate
         self._names = joint_names(side)
         self._index: tuple[tuple[str, ...], list[int] | None] = ((), None)  # names of the last message -> ours
-        self._steps = 0
+        self.commands_published = 0  # commands published
+        self.states_published = 0
         self._last_state = -1
         self._q: np.ndarray | None = None
         self._t_q = -np.inf
@@ -154,8 +155,8 @@ class AdmittanceNode(Node):
                              (self._t_q, self._t_w["left"], self._t_w["right"]))
         qd = cmd.qd.tolist()
         self.pub_cmd.publish(cdr.encode_float64_array(qd))
-        self._steps += 1
-        if int(cmd.state) == self._last_state and self._steps % self._decimation:
+        self.commands_published += 1
+        if int(cmd.state) == self._last_state and self.commands_published % self._decimation:
             return
         self._last_state = int(cmd.state)
         st = self._state
@@ -180,6 +181,7 @@ class AdmittanceNode(Node):
             st.friction_ratio = float(min(d.friction_ratio, 1e9))
             st.slip_detected = bool(d.slip_detected)
         self.pub_state.publish(st)
+        self.states_published += 1
 
 
 def _vec(v, a: np.ndarray) -> None:

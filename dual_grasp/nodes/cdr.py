@@ -191,6 +191,11 @@ def encode_clock(sec: int, nanosec: int) -> bytes:
     return _ENCAP_LE + _STAMP.pack(sec, nanosec)
 
 
+def decode_clock(data: bytes) -> int:
+    """Time (ns) of a serialized rosgraph_msgs/Clock."""
+    return stamp_ns(*_STAMP.unpack_from(data, 4))
+
+
 def encode_float64_array(values: Sequence[float]) -> bytes:
     """std_msgs/Float64MultiArray with an empty layout."""
     n = len(values)

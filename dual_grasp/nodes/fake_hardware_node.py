@@ -78,9 +78,13 @@ class FakeHardwareNode(Node):
         if self.mode == "realtime":
             self.create_timer(0.002, self._step)
         else:
-            self.create_timer(0.05, self._kick)  # re-publish while a controller has not answered yet
+            self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
         self.pub_clock.publish(cdr.encode_clock(0, 0))
-        self.steps = 0  # physics steps taken (benchmarks read it)
+        self.steps = 0  # physics steps taken
+        self.published = 0  # readings published (one message on each of the 8 topics; /clock has one more)
+        self.resent = 0  # joint states + F/T wrenches re-sent by the lockstep watchdog
+        self._steps_at_kick = -1
+        self.paused = False  # lockstep: hold the sim still (answers are kept; :meth:`resume` steps)
 
     def _on_plan(self, msg: GraspPlan) -> None:
         if self.sim is not None:
@@ -106,15 +110,26 @@ class FakeHardwareNode(Node):
             qd = np.zeros(0)
         self._qd[side] = qd if qd.shape == (6,) and np.all(np.isfinite(qd)) else np.zeros(6)
         self._answered[side] = True
+        if self.mode == "lockstep" and all(self._answered.values()) and not self.paused:
+            self._step()
+
+    def resume(self) -> None:
+        """Lockstep: end a pause; steps at once if both controllers have answered meanwhile."""
+        self.paused = False
         if self.mode == "lockstep" and all(self._answered.values()):
             self._step()
 
     def _kick(self) -> None:
-        if self.sim is not None and not all(self._answered.values()):
-            self._publish(self.sim.readings())
+        """Lockstep watchdog: no step for a whole period and a controller still silent (its input was
+        lost, or it started late) -> re-send the controllers' inputs with the same stamp; /clock and
+        ground truth are not repeated, so their stamps stay strictly increasing."""
+        stalled = self.steps == self._steps_at_kick
+        self._steps_at_kick = self.steps
+        if stalled and self.sim is not None and not self.paused and not all(self._answered.values()):
+            self._publish(self.sim.readings(), inputs_only=True)
 
     def _step(self) -> None:
-        if self.sim is None:
+        if self.sim is None or self.paused:
             return
         for s in SIDES:
             self._answered[s] = False
@@ -123,18 +138,27 @@ class FakeHardwareNode(Node):
         self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
         self.steps += 1
 
-    def _publish(self, r: Readings) -> None:
+    def _publish(self, r: Readings, inputs_only: bool = False) -> None:
         sec, nsec = cdr.split_ns(round(r.t * 1e9))
-        self.pub_clock.publish(cdr.encode_clock(sec, nsec))
+        if inputs_only:
+            self.resent += 1
+        else:
+            self.published += 1
+            self.pub_clock.publish(cdr.encode_clock(sec, nsec))
         for s in SIDES:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
             self.pub_ft[s].publish(self._ft[s].encode(sec, nsec, r.wrench[s].tolist()))
+        if not inputs_only:
+            self._publish_truth(sec, nsec, r)
+        for s in SIDES:
+            self.pub_js[s].publish(self._js[s].encode(sec, nsec, r.q[s].tolist(), r.qd[s].tolist()))
+
+    def _publish_truth(self, sec: int, nsec: int, r: Readings) -> None:
+        for s in SIDES:
             self.pub_cw[s].publish(self._cw.encode(sec, nsec, r.contact_wrench[s].tolist()))
         p = r.object_pose
         mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(p[:3, :3]).ravel())
         w, x, y, z = self._quat.tolist()
         self.pub_pose.publish(self._pose.encode(sec, nsec, p[:3, 3].tolist(), (x, y, z, w)))
-        for s in SIDES:
-            self.pub_js[s].publish(self._js[s].encode(sec, nsec, r.q[s].tolist(), r.qd[s].tolist()))
 
 
 def main(args: Sequence[str] | None = None) -> int:

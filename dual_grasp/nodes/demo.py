@@ -1,0 +1,472 @@
+"""``dual-grasp demo``: plan, execute and record one grasp with every node, then analyse it.
+
+Nodes: ``planner_node`` (plans through its ``/planner/plan_grasp`` service and publishes the plan,
+stamped with the execution start), ``fake_hardware_node`` (MuJoCo), two ``admittance_node``
+and ``recorder_node``. By default they share this process and one
+``rclpy.experimental.EventsExecutor``; with ``processes=True`` each runs as its console script
+and they talk over DDS (localhost). All take their parameters from one generated
+``params.yaml`` (``--ros-args --params-file``), written into the run directory.
+
+Run: pre-squeeze (``presqueeze_time`` of the gains, support under the box), execution of the plan,
+``hold`` s of hold; the recording is then finalised and the grasp released. Afterwards
+``plan.json``, ``run.mcap``, ``report.md``, ``metrics.json`` and the plots are in the run
+directory (the analysis is that of ``dual-grasp analyze``).
+
+Lockstep: the controllers step on each joint-state message (``trigger: joint_states``) on the
+simulator's stamps; realtime: the fake hardware steps on a 500 Hz wall-clock timer and the
+controllers on their 500 Hz timers on ``/clock``. AdmittanceState is published every
+``state_decimation``-th step and on every state change (5 here: 100 Hz, the transitions exact).
+
+SIGINT/SIGTERM during a run: the controllers are stopped (zero velocity commanded and recorded),
+the MCAP is finalised, and the run ends with :class:`DemoInterrupted`.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import yaml
+
+from dual_grasp.control.gains import load_gains
+from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.model.path import load_path, motion_path
+from dual_grasp.model.scene import SIDES, load_scene
+
+STATE_DECIMATION = 5
+START_MARGIN = 0.2  # s of sim time between the plan's arrival and the start of the pre-squeeze
+
+
+class DemoInterrupted(DualGraspError):
+    """The run was stopped by SIGINT/SIGTERM; the recording is finalised."""
+
+
+@dataclass(frozen=True)
+class DemoOptions:
+    """What ``dual-grasp demo`` runs (see the module doc)."""
+
+    out: FsPath
+    motion: str | None = "6d1"
+    path: FsPath | None = None
+    scene: FsPath | None = None
+    fp_mode: str = "variable"
+    realtime: bool = False
+    processes: bool = False
+    hold: float = 0.5  # s after s = 1
+    intervals: int = 0  # 0 = planner default
+
+
+@dataclass
+class DemoResult:
+    """Files and figures of one run (times in s)."""
+
+    out: FsPath
+    plan_file: FsPath
+    bag: FsPath
+    report: FsPath | None = None
+    plots: list[FsPath] = field(default_factory=list)
+    metrics: object | None = None  # dual_grasp.analysis.run.RunMetrics
+    t_e: float = 0.0
+    sim_time: float = 0.0  # executed sim time (pre-squeeze, execution, hold)
+    exec_wall: float = 0.0  # wall time of that
+    plan_wall: float = 0.0
+    total_wall: float = 0.0
+    published: dict[str, int] = field(default_factory=dict)  # in-process only
+    recorded: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def realtime_factor(self) -> float:
+        """Sim seconds per wall second of the execution."""
+        return self.sim_time / self.exec_wall if self.exec_wall > 0 else float("nan")
+
+
+def ros_environment() -> None:
+    """DDS on loopback and a random domain unless the user chose them (before ``rclpy.init``)."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
+
+
+def _request_fields(opts: DemoOptions) -> dict[str, object]:
+    """Validate the inputs before any node starts; PlanGrasp request fields."""
+    load_scene(opts.scene)  # raises ConfigError naming the bad key
+    if opts.path is not None:
+        load_path(opts.path)
+        return {"motion": "", "path_yaml": opts.path.read_text(encoding="utf-8")}
+    motion_path(opts.motion or "")
+    return {"motion": opts.motion or "", "path_yaml": ""}
+
+
+def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
+    """The run's params.yaml for every node (``--ros-args --params-file``)."""
+    scene = str(opts.scene.resolve()) if opts.scene else ""
+    lockstep = not opts.realtime
+    params = {
+        "planner_node": {"scene_file": scene, "fp_mode": opts.fp_mode, "intervals": int(opts.intervals),
+                         "start_delay": start_delay, "use_sim_time": True},
+        "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene},
+        # lockstep: the controllers run on the simulator's stamps, no /clock subscription needed
+        "admittance_node": {"scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
+                            "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION},
+        "recorder": {"output": str(bag.resolve()), "use_sim_time": True},
+    }
+    f = opts.out / "params.yaml"
+    f.write_text(yaml.safe_dump({k: {"ros__parameters": v} for k, v in params.items()}, sort_keys=False),
+                 encoding="utf-8")
+    return f
+
+
+class Progress:
+    """A plain-text progress bar on stderr, driven by sim time."""
+
+    def __init__(self, t_end: float, width: int = 30) -> None:
+        self.t_end = t_end
+        self.width = width
+        self.tty = sys.stderr.isatty()
+        self._shown = -1
+        self._t0 = time.perf_counter()
+
+    def update(self, t: float, phase: str) -> None:
+        """Redraw for sim time t (s); without a terminal, one line per 10 %."""
+        frac = min(max(t / self.t_end, 0.0), 1.0)
+        step = int(frac * (100 if self.tty else 10))
+        if step == self._shown:
+            return
+        self._shown = step
+        n = int(frac * self.width)
+        wall = time.perf_counter() - self._t0
+        line = (f"[{'#' * n}{'.' * (self.width - n)}] {frac * 100:3.0f}%  t = {t:5.2f} / {self.t_end:.2f} s  "
+                f"{phase:<10} {t / wall if wall > 0 else 0:4.2f}x RT")
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self.tty and self._shown >= 0:
+            print(file=sys.stderr)
+
+
+@contextmanager
+def _stop_on_signals() -> Iterator[threading.Event]:
+    stop = threading.Event()
+    old = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
+def _phase(t: float, t_start: float, t_e: float) -> str:
+    return "presqueeze" if t < t_start else "executing" if t < t_start + t_e else "holding"
+
+
+# ----------------------------------------------------------------------------- in one process
+def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+                    res: DemoResult, stop: threading.Event) -> object:
+    import rclpy
+    from dual_grasp_msgs.srv import PlanGrasp
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+
+    from dual_grasp.nodes.admittance_node import AdmittanceNode
+    from dual_grasp.nodes.convert import msg_to_plan
+    from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
+    from dual_grasp.nodes.planner_node import SERVICE, PlannerNode
+    from dual_grasp.nodes.recorder_node import RecorderNode, drain
+
+    rclpy.init(args=["--ros-args", "--params-file", str(params)], signal_handler_options=SignalHandlerOptions.NO)
+    nodes: list = []
+    try:
+        planner = PlannerNode()
+        hw = FakeHardwareNode()
+        ctrls = [AdmittanceNode([Parameter("side", value=s)]) for s in SIDES]
+        rec = RecorderNode()
+        client_node = rclpy.create_node("demo")
+        nodes = [planner, hw, *ctrls, rec, client_node]
+        ex = EventsExecutor()
+        for n in nodes:
+            ex.add_node(n)
+        client = client_node.create_client(PlanGrasp, SERVICE)
+        t0 = time.perf_counter()
+        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
+                                                     intervals=int(opts.intervals), **req))
+        while not future.done():
+            if stop.is_set():
+                raise DemoInterrupted("interrupted while planning; nothing executed")
+            ex.spin_once(timeout_sec=0.1)
+        res.plan_wall = time.perf_counter() - t0
+        resp = future.result()
+        if not resp.success:
+            raise DualGraspError(f"planner: {resp.message}")
+        plan = msg_to_plan(resp.plan)
+        plan.write_json(res.plan_file)
+        t_start = resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
+        res.t_e = plan.t_e
+        t_end = t_start + plan.t_e + opts.hold
+        bar = Progress(t_end)
+        t0 = time.perf_counter()
+        interrupted = False
+        k = 0
+        while hw.sim is None or hw.sim.t < t_end:
+            ex.spin_once(timeout_sec=0.05)
+            k += 1
+            if k % 256 == 0 and hw.sim is not None:
+                bar.update(hw.sim.t, _phase(hw.sim.t, t_start, plan.t_e))
+                if stop.is_set():
+                    interrupted = True
+                    break
+        bar.done()
+        res.exec_wall = time.perf_counter() - t0
+        res.sim_time = hw.sim.t if hw.sim is not None else 0.0
+        if interrupted:  # zero velocity from both controllers, recorded, before the file is closed
+            for c in ctrls:
+                c.ctrl.abort("interrupted by the user")
+            n0 = hw.steps
+            while hw.steps < n0 + 5:
+                ex.spin_once(timeout_sec=0.05)
+        hw.paused = True
+        drain(ex, rec)
+        res.recorded = rec.close()
+        # the readings' topics (the /clock at t = 0 that the node sends on start-up predates the recorder)
+        res.published = {"/clock": hw.published, "/sim/object_pose": hw.published}
+        for s in SIDES:
+            res.published[f"/sim/{s}/contact_wrench"] = hw.published
+            for topic in (f"/{s}/joint_states", f"/{s}/force_torque_sensor_broadcaster/wrench"):
+                res.published[topic] = hw.published + hw.resent
+        for c in ctrls:
+            res.published[f"/{c.side}/forward_velocity_controller/commands"] = c.commands_published
+            res.published[f"/{c.side}/admittance/state"] = c.states_published
+        res.published["/dual_grasp/plan"] = 1
+        if interrupted:
+            raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
+        # release the grasp (not recorded: the box is let go)
+        t_rel = hw.sim.t
+        for c in ctrls:
+            c.ctrl.release(t_rel)
+        hw.resume()
+        release_time = load_gains().release_time
+        while hw.sim.t < t_rel + release_time + 0.05 and not stop.is_set():
+            ex.spin_once(timeout_sec=0.05)
+        return plan
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+
+
+# ----------------------------------------------------------------------------- as processes
+def _script(name: str) -> str:
+    exe = FsPath(sys.executable).parent / name
+    return str(exe) if exe.exists() else name
+
+
+class _Processes:
+    """The node console scripts as child processes (own sessions: the demo orders their shutdown)."""
+
+    def __init__(self, params: FsPath, logdir: FsPath) -> None:
+        logdir.mkdir(parents=True, exist_ok=True)
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._logs = []
+        for name, extra in (("recorder_node", []), ("fake_hardware_node", []),
+                            ("admittance_left", ["-p", "side:=left"]), ("admittance_right", ["-p", "side:=right"]),
+                            ("planner_node", [])):
+            script = "admittance_node" if name.startswith("admittance") else name
+            log = open(logdir / f"{name}.log", "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()
+            self._logs.append(log)
+            self.procs[name] = subprocess.Popen([_script(script), "--ros-args", "--params-file", str(params), *extra],
+                                                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def check(self) -> None:
+        """Raise if a node exited early."""
+        for name, p in self.procs.items():
+            if p.poll() is not None:
+                raise DualGraspError(f"{name} exited with code {p.returncode} (see its log in the run directory)")
+
+    def stop(self, names: list[str], timeout: float = 20.0) -> None:
+        """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``)."""
+        for n in names:
+            if self.procs[n].poll() is None:
+                self.procs[n].send_signal(signal.SIGINT)
+        for n in names:
+            try:
+                self.procs[n].wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.procs[n].kill()
+                self.procs[n].wait()
+
+    def close(self) -> None:
+        self.stop(list(self.procs))
+        for log in self._logs:
+            log.close()
+
+
+def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+                   res: DemoResult, stop: threading.Event) -> object:
+    import rclpy
+    from dual_grasp_msgs.msg import AdmittanceState
+    from dual_grasp_msgs.srv import PlanGrasp
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64MultiArray
+
+    from dual_grasp.nodes import cdr
+    from dual_grasp.nodes.convert import msg_to_plan
+    from dual_grasp.nodes.planner_node import SERVICE
+
+    procs = _Processes(params, opts.out / "logs")
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("demo")
+    try:
+        clock = [0.0]
+        node.create_subscription(Clock, "/clock", lambda b: clock.__setitem__(0, cdr.decode_clock(b) * 1e-9), 10,
+                                 raw=True)
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        client = node.create_client(PlanGrasp, SERVICE)
+
+        def wait(cond: Callable[[], bool], what: str, timeout: float) -> None:
+            t_end = time.monotonic() + timeout
+            while not cond():
+                procs.check()
+                if stop.is_set():
+                    raise DemoInterrupted(f"interrupted while waiting for {what}")
+                if time.monotonic() > t_end:
+                    raise DualGraspError(f"timed out after {timeout:.0f} s waiting for {what}")
+                ex.spin_once(timeout_sec=0.05)
+
+        recorded = ["/sim/object_pose", "/clock"] + [f"/{s}/{t}" for s in SIDES for t in
+                                                     ("joint_states", "forward_velocity_controller/commands",
+                                                      "admittance/state")]
+        wait(lambda: client.service_is_ready() and all(node.count_subscribers(t) >= 1 for t in recorded),
+             "the nodes and the recorder to connect", 60.0)
+        t0 = time.perf_counter()
+        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
+                                                     intervals=int(opts.intervals), **req))
+        wait(future.done, "the planner", 600.0)
+        res.plan_wall = time.perf_counter() - t0
+        resp = future.result()
+        if not resp.success:
+            raise DualGraspError(f"planner: {resp.message}")
+        plan = msg_to_plan(resp.plan)
+        plan.write_json(res.plan_file)
+        t_start = resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
+        res.t_e = plan.t_e
+        t_end = t_start + plan.t_e + opts.hold
+        bar = Progress(t_end)
+        t0 = time.perf_counter()
+        states: dict[str, str] = {}
+        for s in SIDES:
+            node.create_subscription(AdmittanceState, f"/{s}/admittance/state",
+                                     lambda m, s=s: states.__setitem__(s, m.state_name), 10)
+        interrupted = False
+        try:
+            def progressed() -> bool:
+                bar.update(clock[0], _phase(clock[0], t_start, plan.t_e))
+                return clock[0] >= t_end
+
+            wait(progressed, "the execution", 60.0 + 20.0 * t_end)
+        except DemoInterrupted:
+            interrupted = True
+        bar.done()
+        res.exec_wall = time.perf_counter() - t0
+        res.sim_time = clock[0]
+        if interrupted:  # controllers off, then zero velocity to both arms, recorded
+            procs.stop(["admittance_left", "admittance_right"])
+            pubs = [node.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)
+                    for s in SIDES]
+            for _ in range(5):
+                for p in pubs:
+                    p.publish(Float64MultiArray(data=[0.0] * 6))
+                ex.spin_once(timeout_sec=0.01)
+        procs.stop(["recorder_node"])
+        if interrupted:
+            raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
+        return plan
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        procs.close()
+
+
+# ----------------------------------------------------------------------------- entry point
+def run_demo(opts: DemoOptions) -> DemoResult:
+    """Plan, execute, record and analyse one grasp (see the module doc).
+
+    Raises
+    ------
+    DualGraspError
+        Bad input (before any node starts), a planner failure or a node that exited.
+    DemoInterrupted
+        SIGINT/SIGTERM during the run (the MCAP is finalised first).
+    """
+    from dual_grasp.analysis.report import write_report
+    from dual_grasp.analysis.run import compute_metrics, load_run
+    from dual_grasp.analysis.run_plots import plot_run
+
+    t_wall = time.perf_counter()
+    if opts.path is not None and not opts.path.is_file():
+        raise ConfigError("--path", f"{opts.path} is not a file")
+    if opts.scene is not None and not opts.scene.is_file():
+        raise ConfigError("--scene", f"{opts.scene} is not a file")
+    if opts.hold < 0:
+        raise ConfigError("--hold", f"must be >= 0 s, got {opts.hold}")
+    req = _request_fields(opts)
+    ros_environment()
+    opts.out.mkdir(parents=True, exist_ok=True)
+    res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap")
+    for stale in (res.bag, res.plan_file):
+        stale.unlink(missing_ok=True)
+    start_delay = load_gains().presqueeze_time + START_MARGIN
+    params = write_params(opts, res.bag, start_delay)
+    with _stop_on_signals() as stop:
+        run = _run_processes if opts.processes else _run_in_process
+        plan = run(opts, params, req, start_delay, res, stop)
+    if opts.processes:
+        from dual_grasp.analysis.bag import read_bag
+
+        res.recorded = {k: len(v) for k, v in read_bag(res.bag).messages.items()}
+    data = load_run(res.bag, plan)
+    res.metrics = compute_metrics(data)
+    res.plots = plot_run(data, opts.out)
+    res.report = write_report(res.metrics, str(res.bag), res.plots, opts.out)
+    res.total_wall = time.perf_counter() - t_wall
+    return res
+
+
+def summary_table(res: DemoResult) -> str:
+    """The run's rows of Tables 1-3, slip, friction cone and speed as fixed-width text."""
+    m = res.metrics
+    p = m.planned
+    fmt = lambda x, f=".3f": "-" if x is None else format(x, f)  # noqa: E731
+    lines = [
+        f"run {res.out}: {m.motion}, {m.fp_mode} f_p, {p.friction_model} friction model",
+        f"Table 1   |rd|max {m.rd_max:.2f} m/s (plan {p.rd_max:.2f})   |rdd|max {m.rdd_max:.2f} m/s² "
+        f"(plan {p.rdd_max:.2f})   |w|max {m.omega_max:.2f} rad/s (plan {p.omega_max:.2f})   "
+        f"|wd|max {m.omegad_max:.2f} rad/s² (plan {p.omegad_max:.2f})",
+        f"Table 2   t_e {m.t_e:.3f} s (achieved {fmt(m.t_e_achieved)} s)   f_p(0) {p.fp_0:.1f} N   "
+        f"f_p,max {p.fp_max:.1f} N   f_p,med {p.fp_med:.1f} N (measured {fmt(m.fp_meas_med, '.1f')} N)",
+        "Table 3   palm   eps_max %  eps_med %  slip mm  slip deg  max fT/(mu fN)  outside cone",
+    ]
+    for side, q in m.palms.items():
+        lines.append(f"          {side:<6} {q.eps_max:+9.2f} {q.eps_med:+10.2f} {fmt(q.slip_mm):>8} "
+                     f"{fmt(q.slip_deg):>9} {q.friction_max:15.3f} {q.outside_cone:6d} / {q.samples}")
+    inside = all(q.outside_cone == 0 for q in m.palms.values()) and len(m.palms) == 2
+    lines += [
+        f"friction cone: {'inside at every sample' if inside else 'VIOLATED'}; controller aborts: {m.aborts}",
+        f"speed     {res.realtime_factor:.2f}x real time ({res.sim_time:.2f} s sim in {res.exec_wall:.2f} s wall); "
+        f"planning {res.plan_wall:.1f} s; total {res.total_wall:.1f} s",
+    ]
+    if res.published:
+        lost = {k: v - res.recorded.get(k, 0) for k, v in res.published.items() if v != res.recorded.get(k, 0)}
+        lines.append("recording: " + ("no message lost" if not lost else f"LOST {lost}") +
+                     f" ({sum(res.recorded.values())} messages)")
+    return "\n".join(lines)

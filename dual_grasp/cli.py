@@ -94,6 +94,22 @@ def _recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(args: argparse.Namespace) -> int:
+    from dual_grasp.nodes.demo import DemoInterrupted, DemoOptions, run_demo, summary_table
+
+    opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
+                       fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,
+                       intervals=args.intervals)
+    try:
+        res = run_demo(opts)
+    except DemoInterrupted as exc:
+        print(f"dual-grasp demo: {exc}", file=sys.stderr)
+        return 130
+    print(f"wrote {res.plan_file}, {res.bag}, {res.report}" + "".join(f"\n  {p.name}" for p in res.plots))
+    print(summary_table(res))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``dual-grasp`` argument parser."""
     parser = argparse.ArgumentParser(prog="dual-grasp", description=__doc__.splitlines()[0])
@@ -114,6 +130,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", help="only these topics (default: all)")
     p.add_argument("--clock", action="store_true", help="also publish /clock from the recorded log time")
     p.set_defaults(func=_replay)
+    p = sub.add_parser("demo", help="plan, execute in the simulator with every node, record and analyse one grasp")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--motion", default="6d1", help="a shipped path (config/paths/NAME.yaml); default 6d1")
+    src.add_argument("--path", type=FsPath, help="a path YAML file")
+    p.add_argument("--scene", type=FsPath, help="scene YAML (default: the shipped config/scene.yaml)")
+    p.add_argument("--fp-mode", choices=("constant", "variable"), default="variable", help="f_p mode")
+    p.add_argument("--intervals", type=int, default=0, help="shooting intervals N (default: the planner's)")
+    p.add_argument("--hold", type=float, default=0.5, help="s of hold after s = 1 (default 0.5)")
+    p.add_argument("--out", type=FsPath, default=FsPath("runs/demo"), help="run directory (default runs/demo)")
+    p.add_argument("--realtime", action="store_true", help="wall-clock paced simulator (default: lockstep)")
+    p.add_argument("--processes", action="store_true", help="each node as its own process over DDS")
+    p.set_defaults(func=_demo)
     p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
     p.add_argument("bag", type=FsPath, help="truncated run.mcap")
     p.add_argument("--out", type=FsPath, required=True, help="finalised copy to write")

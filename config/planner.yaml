@@ -11,3 +11,4 @@ planner_node:
     k2: -1.0                  # weight of u^T u in the cost (eq 29a); negative = scene weights.k2
     intervals: 0              # shooting intervals N of the OCP; 0 = planner default
     start_delay: 1.0          # s from the request to the execution start, for requests with a negative one
+    max_iter: 1000            # IPOPT iteration limit; a solve that hits it answers success=false, publishes nothing

@@ -144,6 +144,7 @@ class AdmittanceController:
         self.state = State.IDLE
         self.reason = "no plan"
         self.ref: PlanReference | None = None
+        self._t_last: float | None = None
         self._reset_offsets()
         if plan is not None:
             self.load_plan(plan, t_start)
@@ -342,14 +343,17 @@ class AdmittanceController:
 
     def _fault(self, t: float, q: np.ndarray, wl: np.ndarray, wr: np.ndarray,
                stamps: tuple[float, float, float] | None) -> str:
-        for name, x in (("joint state", q), ("left wrench", wl), ("right wrench", wr)):
-            if not np.all(np.isfinite(x)):
-                return f"NaN or inf in the {name}"
-        if stamps is not None:
-            for name, ts in zip(("joint state", "left wrench", "right wrench"), stamps, strict=True):
+        names = ("joint state", "left wrench", "right wrench")
+        if stamps is not None:  # first: the value of a stream that stopped means nothing
+            for name, ts in zip(names, stamps, strict=True):
+                if not math.isfinite(ts):
+                    return f"no {name} received"
                 age = t - ts
                 if not age <= self.gains.stale_timeout:
                     return f"{name} is {age * 1e3:.1f} ms old (limit {self.gains.stale_timeout * 1e3:.0f} ms)"
+        for name, x in zip(names, (q, wl, wr), strict=True):
+            if not np.all(np.isfinite(x)):
+                return f"NaN or inf in the {name}"
         return ""
 
     def _diagnostics(self, ref: PalmSample, f_pd: float, f_p: np.ndarray, t_p: np.ndarray, f_l: np.ndarray,

@@ -12,7 +12,12 @@ once. Planner errors (DualGraspError) become ``success = false`` with their one-
 Parameters (read once at start-up; ``config/planner.yaml``):
 ``scene_file`` ('' = shipped config/scene.yaml), ``fp_mode`` ('variable'),
 ``friction_model`` ('' = scene default), ``k1``/``k2`` (negative = scene default),
-``intervals`` (0 = planner default), ``start_delay`` (s, for requests with a negative one).
+``intervals`` (0 = planner default), ``start_delay`` (s, for requests with a negative one),
+``max_iter`` (IPOPT iteration limit).
+
+Requests are bounded so that one cannot exhaust memory or time (docs/robustness.md, row 12):
+``path_yaml`` at most ``MAX_PATH_YAML`` bytes, at most ``MAX_CONTROL_POINTS`` control points,
+``intervals`` at most ``MAX_INTERVALS``; YAML is read with the safe loader only.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from dual_grasp.errors import ConfigError, DualGraspError
@@ -43,10 +49,16 @@ from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import plan_to_msg
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
 from dual_grasp.planning.plan import FP_MODES, FRICTION_MODELS
+from dual_grasp.planning.planner import MAX_INTERVALS
 
 NODE_NAME = "planner_node"
 SERVICE = "/planner/plan_grasp"
 PLAN_TOPIC = "/dual_grasp/plan"
+MAX_PATH_YAML = 64 * 1024  # bytes of an inline path YAML
+MAX_CONTROL_POINTS = 200  # per path; the shipped paths have 8-12
+# Requests waiting to be taken: the services default (depth 10) drops all but the last 10 of a burst
+# unanswered; with this depth a burst of up to 64 concurrent calls is each answered (a plan or "busy").
+SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64, reliability=ReliabilityPolicy.RELIABLE)
 PLAN_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -63,6 +75,7 @@ class Defaults:
     k2: float | None
     intervals: int | None
     start_delay: float
+    max_iter: int
 
 
 @dataclass(frozen=True)
@@ -80,15 +93,16 @@ class Request:
 class PlannerNode(Node):
     """Serves ``/planner/plan_grasp`` and publishes plans on ``/dual_grasp/plan``."""
 
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    def __init__(self, parameter_overrides: list[Parameter] | None = None) -> None:
+        super().__init__(NODE_NAME, parameter_overrides=parameter_overrides)
         self.scene: Scene = load_scene(self._param("scene_file", "", "scene YAML file; '' = shipped default") or None)
         self.defaults = self._read_defaults()
         self._busy = threading.Lock()
         self._busy_with = ""
         self._busy_since = 0.0
         self.plan_pub = self.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS)
-        self.create_service(PlanGrasp, SERVICE, self._on_plan_grasp, callback_group=ReentrantCallbackGroup())
+        self.create_service(PlanGrasp, SERVICE, self._on_plan_grasp, qos_profile=SERVICE_QOS,
+                            callback_group=ReentrantCallbackGroup())
         self.get_logger().info(
             f"scene {self.scene.source}; defaults fp_mode={self.defaults.fp_mode}, "
             f"friction_model={self.defaults.friction_model or self.scene.friction_model}; serving {SERVICE}"
@@ -109,6 +123,7 @@ class PlannerNode(Node):
         k2 = float(self._param("k2", -1.0, "weight of u^T u in the cost (eq 29a); negative = scene default"))
         intervals = int(self._param("intervals", 0, "shooting intervals N; 0 = planner default"))
         start_delay = float(self._param("start_delay", 1.0, "s from a request to the execution start"))
+        max_iter = int(self._param("max_iter", 1000, "IPOPT iteration limit"))
         if fp_mode not in FP_MODES:
             raise ConfigError("fp_mode", f"must be one of {', '.join(FP_MODES)}, got {fp_mode!r}")
         if friction and friction not in FRICTION_MODELS:
@@ -116,13 +131,15 @@ class PlannerNode(Node):
         for name, v in (("k1", k1), ("k2", k2), ("start_delay", start_delay)):
             if not math.isfinite(v):
                 raise ConfigError(name, f"must be a finite number, got {v!r}")
-        if intervals < 0:
-            raise ConfigError("intervals", f"must be >= 0 (0 = planner default), got {intervals}")
+        if not 0 <= intervals <= MAX_INTERVALS:
+            raise ConfigError("intervals", f"must be in [0, {MAX_INTERVALS}] (0 = planner default), got {intervals}")
+        if max_iter < 1:
+            raise ConfigError("max_iter", f"the IPOPT iteration limit must be >= 1, got {max_iter}")
         if start_delay < 0:
             raise ConfigError("start_delay", f"must be >= 0 s, got {start_delay}")
         return Defaults(
             fp_mode=fp_mode, friction_model=friction or None, k1=k1 if k1 >= 0 else None,
-            k2=k2 if k2 >= 0 else None, intervals=intervals or None, start_delay=start_delay,
+            k2=k2 if k2 >= 0 else None, intervals=intervals or None, start_delay=start_delay, max_iter=max_iter,
         )  # fmt: skip
 
     # ------------------------------------------------------------------ service
@@ -172,12 +189,18 @@ class PlannerNode(Node):
         if request.motion.strip():
             path, label = motion_path(request.motion.strip()), request.motion.strip()
         elif request.path_yaml.strip():
+            if len(request.path_yaml.encode("utf-8")) > MAX_PATH_YAML:
+                raise ConfigError("path_yaml", f"is {len(request.path_yaml.encode('utf-8'))} bytes, more than "
+                                  f"{MAX_PATH_YAML}; send a path of at most {MAX_CONTROL_POINTS} control points")
             try:
                 doc = yaml.safe_load(request.path_yaml)
             except yaml.YAMLError as exc:
                 raise ConfigError("path_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
             path = Path.from_dict(doc, "path_yaml")
             label = f"path_yaml:{path.name}"
+            if len(path.position_control_points) > MAX_CONTROL_POINTS:
+                raise ConfigError("path_yaml", f"has {len(path.position_control_points)} control points, more than "
+                                  f"{MAX_CONTROL_POINTS}; simplify the path")
         else:
             raise ConfigError("motion", "give a shipped motion name, or an inline path YAML in path_yaml")
         for name in ("k1", "k2", "start_delay"):
@@ -189,7 +212,7 @@ class PlannerNode(Node):
             friction_model=request.friction_model or d.friction_model,
             k1=request.k1 if request.k1 >= 0 else d.k1,
             k2=request.k2 if request.k2 >= 0 else d.k2,
-            intervals=request.intervals or d.intervals,
+            intervals=request.intervals or d.intervals, max_iter=d.max_iter,
         )  # fmt: skip
         start_delay = request.start_delay if request.start_delay >= 0 else d.start_delay
         return Request(label, path, request.fp_mode or d.fp_mode, options, start_delay, request.publish)

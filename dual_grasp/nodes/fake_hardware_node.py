@@ -101,7 +101,9 @@ class FakeHardwareNode(Node):
         self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.get_logger().info(f"scene built for {plan.motion!r}; support removed at t = {self.t_release:.3f} s")
-        self._publish(self.sim.readings())
+        # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
+        self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
+        self.steps += 1
 
     def _on_command(self, side: str, data: bytes) -> None:
         try:

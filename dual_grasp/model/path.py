@@ -8,9 +8,9 @@ rule. Rotation helpers implement R = Rx(θx)·Ry(θy)·Rz(θz) and ω = A(θ)·�
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import pathlib
+import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -178,8 +178,8 @@ def _points(v: Any, where: str) -> np.ndarray:
         for x in p:
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise ConfigError(f"{where}[{i}]", f"must hold numbers, got {type(x).__name__} {x!r}")
-            if not math.isfinite(x):
-                raise ConfigError(f"{where}[{i}]", f"must be finite, got {x}")
+            if not (-sys.float_info.max <= x <= sys.float_info.max):  # NaN, inf, or an int beyond float range
+                raise ConfigError(f"{where}[{i}]", f"must be finite, got {x!r:.40}")
     return np.array(v, dtype=float)
 
 
@@ -240,6 +240,12 @@ class Path:
                                   "must equal 0 and 1")
             if np.any(t[degree + 1: count] >= 1.0) or np.any(t[degree + 1: count] <= 0.0):
                 raise ConfigError("knots", f"{where}interior knots must lie strictly inside (0, 1)")
+            most = max(1, degree - 2)  # BSpline derivative k exists iff multiplicity <= degree - k + 1, k <= 3
+            _, mult = np.unique(t[degree + 1: count], return_counts=True)
+            if mult.size and mult.max() > most:
+                raise ConfigError("knots", f"{where}an interior knot repeated {mult.max()} times leaves the path's "
+                                  f"derivatives up to order {min(degree, 3)} undefined; repeat each at most {most} "
+                                  "time(s)")
         self.name = str(name)
         self.source = source
         self.degree = degree

@@ -8,8 +8,8 @@ validation, so a ``Scene`` that exists is physically meaningful.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
+import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -320,6 +320,9 @@ _SCHEMA: dict[str, dict[str, str]] = {
 _ROBOT_SCHEMA: dict[str, str] = {"base_xyz": "vec3", "rotation": "matrix3", "home_q": "vec6"}
 
 
+_FLOAT_MAX = sys.float_info.max
+
+
 def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
     prefix = f"{where}." if where else ""
     if not isinstance(d, Mapping):
@@ -335,8 +338,8 @@ def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
 def _number(v: Any, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ConfigError(where, f"must be a number, got {type(v).__name__} {v!r}")
-    if not math.isfinite(v):
-        raise ConfigError(where, f"must be finite, got {v}")
+    if not (-_FLOAT_MAX <= v <= _FLOAT_MAX):  # NaN fails too; an int beyond float range would overflow
+        raise ConfigError(where, f"must be finite, got {v!r:.40}")
     return float(v)
 
 

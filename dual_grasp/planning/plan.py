@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
+import sys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,6 +22,7 @@ SCHEMA = "dual_grasp.plan/1"
 FP_MODES = ("constant", "variable")
 FRICTION_MODELS = ("paper", "limit_surface")
 SIDES = ("left", "right")
+_FLOAT_MAX = sys.float_info.max
 
 
 @dataclass(frozen=True)
@@ -246,7 +247,7 @@ def parse_samples(d: dict[str, Any]) -> PlanSamples:
 def _is_numeric_list(x: Any) -> bool:
     try:
         np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return False
     return isinstance(x, list | tuple | np.ndarray)
 
@@ -261,8 +262,8 @@ def _get(d: dict[str, Any], key: str, typ: type) -> Any:
 
 
 def _finite(v: Any, key: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise ConfigError(key, f"must be a finite number, got {v!r}")
+    if isinstance(v, bool) or not isinstance(v, int | float) or not -_FLOAT_MAX <= v <= _FLOAT_MAX:
+        raise ConfigError(key, f"must be a finite number, got {v!r:.40}")
     return float(v)
 
 

@@ -1,0 +1,150 @@
+"""``dual-grasp demo`` end to end (issue 6): in one process, as processes over DDS, and interrupted.
+
+Short runs: the 3d1 motion planned with 20 intervals, 0.2-0.3 s of hold. The in-process run's bag is
+read with rosbags and its ε (eqs 36-37) and slip are recomputed here from the raw messages.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("dual_grasp_msgs")
+
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from dual_grasp.analysis.bag import is_finalised  # noqa: E402
+from dual_grasp.cli import main as cli_main  # noqa: E402
+from dual_grasp.model.kinematics import Arm  # noqa: E402
+from dual_grasp.nodes.demo import DemoOptions, run_demo  # noqa: E402
+from dual_grasp.planning.plan import Plan  # noqa: E402
+
+FAST = dict(motion="3d1", intervals=20)
+TOPICS = {"/clock", "/dual_grasp/plan", "/sim/object_pose"} | {
+    f"/{s}/{t}" for s in ("left", "right") for t in
+    ("joint_states", "force_torque_sensor_broadcaster/wrench", "forward_velocity_controller/commands",
+     "admittance/state")} | {f"/sim/{s}/contact_wrench" for s in ("left", "right")}
+
+
+def _stamp(m) -> float:
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+
+def _read(bag: Path) -> tuple[dict[str, list], dict[str, list[int]]]:
+    msgs: dict[str, list] = {}
+    logs: dict[str, list[int]] = {}
+    with AnyReader([bag]) as r:
+        for conn, t, raw in r.messages(connections=[c for c in r.connections if c.topic in TOPICS]):
+            msgs.setdefault(conn.topic, []).append(r.deserialize(raw, conn.msgtype))
+            logs.setdefault(conn.topic, []).append(t)
+    return msgs, logs
+
+
+@pytest.fixture(scope="module")
+def in_process(tmp_path_factory):
+    return run_demo(DemoOptions(out=tmp_path_factory.mktemp("demo"), hold=0.3, **FAST))
+
+
+def test_in_process_bag_has_every_topic_in_order(in_process):
+    res = in_process
+    assert res.report.is_file() and res.plots and res.plan_file.is_file()
+    assert {k: res.recorded.get(k) for k in res.published} == res.published  # nothing lost
+    msgs, logs = _read(res.bag)
+    assert set(msgs) == TOPICS
+    for topic, t in logs.items():
+        assert np.all(np.diff(t) >= 0), topic  # log times monotone
+    for topic in ("/sim/object_pose", "/sim/left/contact_wrench", "/left/joint_states"):
+        assert np.all(np.diff([_stamp(m) for m in msgs[topic]]) > 0), topic  # one message per step
+    assert res.metrics.aborts == 0
+
+
+def test_analyze_reproduces_eps_and_slip_from_raw_messages(in_process, tmp_path):
+    res = in_process
+    assert cli_main(["analyze", str(res.bag), "--out", str(tmp_path)]) == 0
+    msgs, _ = _read(res.bag)
+    plan = Plan.read_json(res.plan_file)
+    t0 = _stamp(msgs["/dual_grasp/plan"][-1])
+    pose_t = np.array([_stamp(m) for m in msgs["/sim/object_pose"]]) - t0
+    R_0b, p_0b = {}, {}
+    for t, m in zip(pose_t, msgs["/sim/object_pose"], strict=True):
+        q = m.pose.orientation
+        x, y, z, w = q.x, q.y, q.z, q.w
+        R_0b[round(t, 4)] = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        p_0b[round(t, 4)] = np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])
+    for side in ("left", "right"):
+        fn = []
+        for m in msgs[f"/sim/{side}/contact_wrench"]:
+            t = round(_stamp(m) - t0, 4)
+            if 0.0 <= t <= plan.t_e:
+                f0 = np.array([m.wrench.force.x, m.wrench.force.y, m.wrench.force.z])
+                fn.append(abs((R_0b[t] @ plan.params.R_bl)[:, 2] @ f0))
+        f_mod = np.abs(getattr(plan.samples, f"f_{side}")[:, 2])
+        eps_max = (max(fn) - f_mod.max()) / f_mod.max() * 100
+        eps_med = (np.mean(fn) - f_mod.mean()) / f_mod.mean() * 100
+        q = res.metrics.palms[side]
+        assert q.eps_max == pytest.approx(eps_max, abs=0.05) and q.eps_med == pytest.approx(eps_med, abs=0.05)
+        assert abs(q.eps_med) < 3.0 and abs(q.eps_max) < 10.0
+        arm = Arm(plan.robots[side].base, plan.robots[side].tool, side)
+        rel = []
+        for m in msgs[f"/{side}/joint_states"]:
+            t = round(_stamp(m) - t0, 4)
+            if t >= 0.0 and t in R_0b:
+                T_b = np.eye(4)
+                T_b[:3, :3], T_b[:3, 3] = R_0b[t], p_0b[t]
+                rel.append(np.linalg.inv(T_b) @ arm.fk(np.asarray(m.position[:6])))
+        d_mm = max(np.linalg.norm(r[:3, 3] - rel[0][:3, 3]) for r in rel) * 1e3
+        d_deg = max(np.degrees(np.arccos(np.clip(0.5 * (np.trace(rel[0][:3, :3].T @ r[:3, :3]) - 1), -1, 1)))
+                    for r in rel)
+        assert q.slip_mm == pytest.approx(d_mm, abs=0.02) and q.slip_deg == pytest.approx(d_deg, abs=0.02)
+
+
+def test_processes_execute_a_plan_over_dds(tmp_path):
+    res = run_demo(DemoOptions(out=tmp_path, hold=0.2, processes=True, **FAST))
+    assert res.sim_time >= res.t_e + 3.0
+    assert res.metrics.aborts == 0 and len(res.metrics.palms) == 2
+    assert all(abs(q.eps_med) < 3.0 for q in res.metrics.palms.values())
+    for topic in TOPICS:
+        assert res.recorded.get(topic, 0) >= 1, topic
+    assert res.recorded["/sim/object_pose"] >= (res.t_e + 3.0) / 0.002 * 0.95
+    logs = sorted((tmp_path / "logs").glob("*.log"))
+    assert len(logs) == 5
+
+
+def test_sigint_mid_run_leaves_a_finalised_bag(tmp_path):
+    cmd = [sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", "3d1", "--intervals", "20", "--out",
+           str(tmp_path)]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        for line in p.stderr:  # progress lines (not a terminal: one per 10 %)
+            if "presqueeze" in line and "%" in line or time.monotonic() > deadline:
+                break
+        time.sleep(0.5)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, err
+    bag = tmp_path / "run.mcap"
+    assert is_finalised(bag)
+    msgs, _ = _read(bag)
+    assert "/sim/object_pose" in msgs
+    for side in ("left", "right"):  # the last commands are zero velocity
+        assert msgs[f"/{side}/forward_velocity_controller/commands"][-1].data.tolist() == [0.0] * 6
+
+
+def test_bad_input_is_one_line_exit_2(tmp_path, capsys):
+    assert cli_main(["demo", "--path", str(tmp_path / "missing.yaml"), "--out", str(tmp_path)]) == 2
+    assert cli_main(["demo", "--motion", "nope", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("dual-grasp demo: error:") for e in err)

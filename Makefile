@@ -2,7 +2,7 @@
 # dual_grasp_msgs interfaces built from msg_defs/ and this package (editable).
 #
 #   make test    build/update .venv, run the test suite
-#   make demo    build/update .venv, plan the default motion into runs/demo/
+#   make demo    build/update .venv, plan, execute, record and analyse 6d1 into runs/demo/
 #   make lint    ruff check
 #   make bench   run every benchmarks/*.py at its defaults (each prints its figures)
 #
@@ -66,8 +66,7 @@ test: venv
 	$(BIN)/python -m pytest -q test
 
 demo: venv
-	mkdir -p runs/demo
-	$(BIN)/dual-grasp plan --motion 6d1 --out runs/demo/plan.json --plots runs/demo
+	$(BIN)/dual-grasp demo --motion 6d1 --out runs/demo
 
 lint: venv
 	$(BIN)/ruff check .

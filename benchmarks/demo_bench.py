@@ -1,0 +1,161 @@
+"""Demo benchmark (issues 5 and 6): ``dual-grasp demo`` wall time, recording loss, lockstep and realtime speed.
+
+Prints the machine, then
+- ``dual-grasp demo --motion 6d1`` in lockstep, end to end (planning, execution, recording, analysis) as a
+  subprocess: median of ``--runs`` wall times (target ≤ 60 s), real-time factor of the execution, and per
+  topic the messages published vs recorded (target: no loss);
+- the closed loop over ROS topics in lockstep without recorder (fake_hardware_node + two admittance_nodes,
+  one EventsExecutor): sim seconds per wall second (target ≥ 2×) and per CPU second of this process (what
+  it reaches on an otherwise idle core: the machine is shared);
+- realtime mode: the fake hardware's 500 Hz wall-clock step period, mean and p99 |error| (target ≤ 0.6 ms).
+
+    PYTHONPATH=. python benchmarks/demo_bench.py [--runs 3] [--motion 6d1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
+
+sys.path.insert(0, str(Path(__file__).parent))
+from closed_loop_bench import machine  # noqa: E402
+
+
+def bench_demo(motion: str, runs: int) -> None:
+    walls, rts, last = [], [], None
+    for k in range(runs):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            out = subprocess.run([sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", motion, "--out", d],
+                                 capture_output=True, text=True, check=True).stdout
+            walls.append(time.perf_counter() - t0)
+            rts.append(float(re.search(r"speed\s+([\d.]+)x real time", out).group(1)))
+            last = out
+            print(f"  run {k + 1}: {walls[-1]:.1f} s wall, execution {rts[-1]:.2f}x real time", flush=True)
+    print(f"demo {motion} lockstep end to end: median {statistics.median(walls):.1f} s wall (target <= 60 s), "
+          f"execution median {statistics.median(rts):.2f}x real time (with the recorder in the loop)")
+    print("summary of the last run:\n" + "\n".join("  " + ln for ln in last.splitlines() if not ln.startswith("  ")))
+
+
+def bench_counts(motion: str) -> None:
+    from dual_grasp.nodes.demo import DemoOptions, run_demo
+
+    with tempfile.TemporaryDirectory() as d:
+        res = run_demo(DemoOptions(out=Path(d), motion=motion))
+    print(f"{'topic':<48}{'published':>10}{'recorded':>10}")
+    for topic, n in sorted(res.published.items()):
+        print(f"{topic:<48}{n:>10}{res.recorded.get(topic, 0):>10}")
+    lost = sum(n - res.recorded.get(t, 0) for t, n in res.published.items())
+    print(f"lost: {lost}")
+
+
+def _nodes(mode: str):
+    import rclpy
+    from builtin_interfaces.msg import Time
+    from dual_grasp_msgs.msg import GraspPlan
+    from rclpy.parameter import Parameter
+
+    from dual_grasp.model.scene import load_scene
+    from dual_grasp.nodes.admittance_node import AdmittanceNode
+    from dual_grasp.nodes.convert import plan_to_msg
+    from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
+    from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+    from dual_grasp.sim.closed_loop import hold_plan
+
+    plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=20.0)
+    lock = mode == "lockstep"
+    trigger = "joint_states" if lock else "timer"
+    ctrls = [AdmittanceNode([Parameter("side", value=s), Parameter("trigger", value=trigger),
+                             Parameter("use_sim_time", value=not lock), Parameter("state_decimation", value=5)])
+             for s in ("left", "right")]
+    hw = FakeHardwareNode([Parameter("mode", value=mode)])
+    probe = rclpy.create_node("bench_probe")
+    probe.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS).publish(plan_to_msg(plan, Time(sec=3, nanosec=200_000_000)))
+    return hw, [*ctrls, hw, probe]
+
+
+def bench_lockstep(sim_seconds: float = 6.0) -> None:
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init()
+    try:
+        hw, nodes = _nodes("lockstep")
+        ex = EventsExecutor()
+        for n in nodes:
+            ex.add_node(n)
+        while hw.sim is None or hw.sim.t < 0.1:
+            ex.spin_once(timeout_sec=0.05)
+        t0, c0, s0 = time.perf_counter(), time.process_time(), hw.sim.t
+        while hw.sim.t < s0 + sim_seconds:
+            ex.spin_once(timeout_sec=0.05)
+        wall, cpu, sim = time.perf_counter() - t0, time.process_time() - c0, hw.sim.t - s0
+        print(f"lockstep over ROS topics (no recorder): {sim / wall:.2f}x real time wall, {sim / cpu:.2f}x per CPU "
+              f"second ({sim:.1f} s sim: pre-squeeze + hold; target >= 2x); load average {os.getloadavg()[0]:.2f}")
+        for n in nodes:
+            n.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+
+def bench_realtime(seconds: float = 5.0) -> None:
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init()
+    try:
+        hw, nodes = _nodes("realtime")
+        ex = EventsExecutor()
+        for n in nodes:
+            ex.add_node(n)
+        stamps: list[float] = []
+        step = hw._step
+
+        def timed() -> None:
+            stamps.append(time.perf_counter())
+            step()
+
+        while hw.sim is None:
+            ex.spin_once(timeout_sec=0.05)
+        for t in hw.timers:  # the 500 Hz timer calls the bound method it was given: wrap it
+            t.callback = timed
+        t_end = time.perf_counter() + seconds
+        while time.perf_counter() < t_end:
+            ex.spin_once(timeout_sec=0.05)
+        err = np.abs(np.diff(stamps) - 0.002) * 1e3
+        print(f"realtime 500 Hz: {len(stamps) / seconds:.1f} steps/s, period error mean {err.mean():.3f} ms, "
+              f"p99 {np.percentile(err, 99):.3f} ms (target <= 0.6 ms), max {err.max():.2f} ms; "
+              f"sim advanced {hw.sim.t:.2f} s")
+        for n in nodes:
+            n.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3, help="demo runs for the median wall time")
+    ap.add_argument("--motion", default="6d1", help="shipped motion")
+    args = ap.parse_args()
+    print(f"machine: {machine()}")
+    bench_lockstep()
+    bench_realtime()
+    bench_counts(args.motion)
+    bench_demo(args.motion, args.runs)
+
+
+if __name__ == "__main__":
+    main()

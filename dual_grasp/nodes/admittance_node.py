@@ -18,7 +18,7 @@ step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (
 ``state_decimation`` (publish AdmittanceState every N-th step and on every state change; 1).
 
 Joint states and wrenches are subscribed raw and the command published as bytes through
-:mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget, docs/sim.md).
+:mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget, README "Lockstep speed").
 """
 
 from __future__ import annotations

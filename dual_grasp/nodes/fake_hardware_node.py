@@ -9,7 +9,7 @@ convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/conta
 ``/<side>/forward_velocity_controller/commands``.
 
 The 500 Hz topics are published as serialized bytes and the commands subscribed raw, through the
-codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects, see docs/sim.md "Speed").
+codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "Lockstep speed").
 
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
 answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);

@@ -14,7 +14,9 @@ pose_feedback: 20.0               # 1/s, gain on (commanded - measured) palm pos
 presqueeze_time: 3.0              # s, pre-squeeze phase before s = 0 (paper §5.3): ramp, then settle
 squeeze_ramp_time: 2.0            # s, smooth ramp of the internal force 0 -> f_p(0) at its start
 release_time: 1.0                 # s, smooth ramp of the internal force to 0 on release
-stop_time: 0.5                    # s, time to bring the path speed to rest on a controlled stop
 stale_timeout: 0.020              # s, a joint-state or wrench input older than this aborts (fault)
 start_tolerance: [0.005, 0.05]    # [m, rad], palm pose error allowed when the pre-squeeze starts
-slip_ratio: 1.0                   # 1, measured |f_T| / (mu |f_N|) above which slip_detected is set
+slip_ratio: 1.0                   # 1, measured |f_T| / (mu |f_N|) above which a palm counts as slipping
+detect_time: 0.05                 # s, slip (ratio above slip_ratio) or crushing lasting this long triggers a stop
+crush_margin: 5.0                 # N, measured internal force above the plan's fp_max + this is crushing:
+                                  #   stop the path and ease the squeeze to the static holding minimum

@@ -127,7 +127,7 @@ def test_phases_hold_stop_release(scene, gains, plan):
     assert c.step(t, q, ZERO, ZERO, DT).state == State.EXECUTING
     c.stop(t)
     assert c.state == State.STOPPING
-    for _ in range(int(gains.stop_time / DT) + 2):
+    for _ in range(int(1.0 / DT)):
         t += DT
         cmd = c.step(t, q, ZERO, ZERO, DT)
     assert cmd.state == State.HOLDING

@@ -12,7 +12,11 @@ Per step (docs/control.md):
    q̇_c = J(q)⁻¹ξ (eq 34), scaled down uniformly to the hardware joint-speed limits.
 
 Faults (stale > ``stale_timeout`` or NaN inputs, palm not at the plan start) command zero
-velocity and latch ABORTED until a new plan is loaded.
+velocity and latch ABORTED until a new plan is loaded. Slip (measured friction ratio above
+``slip_ratio`` for ``detect_time``) brings the path to rest within the jerk limit keeping the
+squeeze (STOPPING → HOLDING); crushing (estimated f_p above the plan's fp_max + ``crush_margin``
+for ``detect_time``) does the same and eases the squeeze to the static holding minimum
+(docs/robustness.md rows 5-7).
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ import numpy as np
 
 from dual_grasp.control.gains import AdmittanceGains
 from dual_grasp.control.reference import PalmSample, PlanReference
+from dual_grasp.control.stop import StopProfile, jerk_limited_stop
+from dual_grasp.model.grasp import static_fp_min
 from dual_grasp.model.scene import SIDES, Scene
 from dual_grasp.planning.plan import Plan
 
@@ -66,7 +72,7 @@ class Diagnostics:
     pose_offset_rotation : (3,) ε_cd, vector part of the orientation offset quaternion.
     commanded_twist : (6,) [m/s, rad/s] in F_0, including pose feedback.
     friction_ratio : max over palms of measured |f_T|/(μ|f_N|).
-    slip_detected : friction_ratio above the gains' slip_ratio.
+    slip_detected : friction_ratio has been above the gains' slip_ratio for at least detect_time.
     """
 
     s: float
@@ -164,7 +170,15 @@ class AdmittanceController:
         self._t_release = math.inf
         self._f_release = 0.0
         self._f_last = 0.0
-        self._t_last: float | None = None
+        self._t_last = None
+        self._stop: StopProfile | None = None
+        self._s_stop = 0.0
+        self._fp_max = plan.params.fp_max
+        self._friction_model = plan.params.friction_model
+        self._slip_since = math.inf
+        self._crush_since = math.inf
+        self._t_crush = math.inf
+        self._f_safe = 0.0
         self._reset_offsets()
         self._set(State.IDLE, "plan loaded, waiting for the pre-squeeze")
 
@@ -176,8 +190,18 @@ class AdmittanceController:
             self._set(State.RELEASING, "release requested")
 
     def stop(self, t: float, reason: str = "stop requested") -> None:
-        """Controlled stop: bring the path speed to rest over ``stop_time`` keeping the squeeze."""
-        if self.state == State.EXECUTING:
+        """Controlled stop: bring the path speed to rest within the jerk limit, keeping the squeeze.
+
+        The path parameter follows :func:`~dual_grasp.control.stop.jerk_limited_stop` from the
+        planned ṡ, s̈ at the current plan time with |s⃛| ≤ the scene's ``u_max[0]``; when the plan
+        itself comes to rest sooner (near its end), it is followed to s = 1 instead.
+        """
+        if self.state == State.EXECUTING and self.ref is not None:
+            smp = self.ref.at(self._tau)
+            profile = jerk_limited_stop(smp.sd, smp.sdd, float(self.scene.u_max[0]))
+            ends_sooner = smp.s + profile.distance >= self.ref.s[-1]
+            self._stop = None if ends_sooner else profile
+            self._s_stop = smp.s
             self._t_stop = t
             self._set(State.STOPPING, reason)
 
@@ -255,7 +279,8 @@ class AdmittanceController:
         scale = float(np.max(np.abs(qd) / self._qd_max))
         if scale > 1.0:
             qd = qd / scale
-        diag = self._diagnostics(ref, f_pd, f_p, t_p, f_l, f_r, t_l, t_r, off, xi)
+        diag = self._diagnostics(t, ref, f_pd, f_p, t_p, f_l, f_r, t_l, t_r, off, xi)
+        self._watch(t, diag)
         return Command(qd, self.state, self.reason, diag)
 
     # ----------------------------------------------------------------- internals
@@ -277,7 +302,7 @@ class AdmittanceController:
             self._set(State.PRESQUEEZE, "pre-squeeze started")
         if self.state == State.PRESQUEEZE and t >= self.t_start:
             self._set(State.EXECUTING, "plan started (s = 0)")
-        if self.state == State.EXECUTING and self._tau >= self.ref.t_e:
+        if self.state in (State.EXECUTING, State.STOPPING) and self._tau >= self.ref.t_e:
             self._set(State.HOLDING, "plan finished (s = 1), holding")
         if self.state == State.RELEASING and t >= self._t_release + self.gains.release_time:
             self._set(State.IDLE, "released")
@@ -292,25 +317,29 @@ class AdmittanceController:
             smp = ref.at(0.0)
             smp = _at_rest(smp)
             f_pd = x * smp.f_p
-        elif self.state in (State.EXECUTING, State.STOPPING):
-            if self.state == State.STOPPING:
-                u = (t - self._t_stop) / g.stop_time
-                rate = 1.0 - _smoothstep(u)
-                drate = -_dsmoothstep(u) / g.stop_time
-            else:
-                rate, drate = 1.0, 0.0
-            self._tau = (t - self.t_start) if self.state == State.EXECUTING else self._tau + rate * dt
+        elif self.state == State.STOPPING and self._stop is not None:
+            ds, sd, sdd, _ = self._stop.at(t - self._t_stop)
+            self._tau = ref.tau_of_s(self._s_stop + ds)
             smp = ref.at(self._tau)
+            # executed s(t) = s_plan(τ(t)): rate λ = τ̇ = ṡ/ṡ_plan, s̈ = s̈_plan·λ² + ṡ_plan·λ̇
+            rate = sd / smp.sd if smp.sd > 1e-9 else 0.0
+            drate = (sdd - smp.sdd * rate * rate) / smp.sd if smp.sd > 1e-9 else 0.0
             smp = _time_scaled(smp, rate, drate)
             f_pd = smp.f_p
-            if self.state == State.STOPPING and rate <= 0.0:
-                self._set(State.HOLDING, "stopped, holding")
+            if t - self._t_stop >= self._stop.duration:
+                self._set(State.HOLDING, f"stopped at s = {smp.s:.3f}, holding ({self.reason})")
+        elif self.state in (State.EXECUTING, State.STOPPING):  # STOPPING near the end: the plan's own stop
+            self._tau = t - self.t_start
+            smp = ref.at(self._tau)
+            f_pd = smp.f_p
         elif self.state == State.HOLDING:
             smp = _at_rest(ref.at(self._tau))
             f_pd = smp.f_p
         else:  # RELEASING
             smp = _at_rest(ref.at(self._tau))
             f_pd = self._f_release * (1.0 - _smoothstep((t - self._t_release) / g.release_time))
+        if self.state != State.RELEASING and f_pd > self._f_safe and t >= self._t_crush:
+            f_pd = self._f_safe + (f_pd - self._f_safe) * (1.0 - _smoothstep((t - self._t_crush) / g.release_time))
         self._f_last = f_pd
         return smp, f_pd
 
@@ -356,8 +385,30 @@ class AdmittanceController:
                 return f"NaN or inf in the {name}"
         return ""
 
-    def _diagnostics(self, ref: PalmSample, f_pd: float, f_p: np.ndarray, t_p: np.ndarray, f_l: np.ndarray,
-                     f_r: np.ndarray, t_l: np.ndarray, t_r: np.ndarray, off: np.ndarray,
+    def _watch(self, t: float, diag: Diagnostics) -> None:
+        """React to slip and crushing that have lasted ``detect_time`` (rows 6-7 of docs/robustness.md)."""
+        g = self.gains
+        if diag.slip_detected and self.state == State.EXECUTING:
+            self.stop(t, f"slip: friction ratio {diag.friction_ratio:.2f} > {g.slip_ratio:g} "
+                         f"for {g.detect_time * 1e3:.0f} ms")
+        crushing = diag.f_p_estimated > self._fp_max + g.crush_margin
+        self._crush_since = min(self._crush_since, t) if crushing else math.inf
+        ref = self.ref
+        if (t - self._crush_since >= g.detect_time and self._t_crush == math.inf and self.state != State.RELEASING
+                and ref is not None):
+            self._t_crush = t
+            tau_now = tau_end = self._tau
+            if self.state == State.EXECUTING:
+                self.stop(t, "crush")
+                tau_end = ref.t_e if self._stop is None else ref.tau_of_s(self._s_stop + self._stop.distance)
+            # the least squeeze that holds the box at rest where it is now and where the stop ends
+            self._f_safe = max([ref.fp_min] + [static_fp_min(self.scene, self._friction_model, ref.theta_at(tau))
+                                               for tau in (tau_now, tau_end)])
+            self.reason = (f"crush: f_p {diag.f_p_estimated:.1f} N > fp_max {self._fp_max:g} + {g.crush_margin:g} N "
+                           f"for {g.detect_time * 1e3:.0f} ms; squeeze eased to {self._f_safe:.1f} N")
+
+    def _diagnostics(self, t: float, ref: PalmSample, f_pd: float, f_p: np.ndarray, t_p: np.ndarray,
+                     f_l: np.ndarray, f_r: np.ndarray, t_l: np.ndarray, t_r: np.ndarray, off: np.ndarray,
                      xi: np.ndarray) -> Diagnostics:
         R_0l = ref.R_0l
         fl_l = R_0l.T @ f_l
@@ -368,18 +419,13 @@ class AdmittanceController:
             fn = f[2]
             ratios.append(math.hypot(f[0], f[1]) / (mu * fn) if fn > 0 else math.inf)
         ratio = max(ratios)
+        self._slip_since = min(self._slip_since, t) if ratio > self.gains.slip_ratio else math.inf
         h_pd = np.array([0.0, 0.0, f_pd, 0.0, 0.0, 0.0])
         h_p = np.concatenate([R_0l.T @ f_p, R_0l.T @ t_p])
         return Diagnostics(s=ref.s, f_p_desired=f_pd, f_p_estimated=float(h_p[2]), h_pd=h_pd, h_p=h_p,
                            f_n_left=float(fl_l[2]), f_n_right=float(-fr_l[2]), pose_offset_position=off,
                            pose_offset_rotation=self._quat[1:].copy(), commanded_twist=xi,
-                           friction_ratio=ratio, slip_detected=ratio > self.gains.slip_ratio)
-
-
-def _dsmoothstep(x: float) -> float:
-    if x <= 0.0 or x >= 1.0:
-        return 0.0
-    return 30.0 * x * x * (1.0 - x) * (1.0 - x)
+                           friction_ratio=ratio, slip_detected=t - self._slip_since >= self.gains.detect_time)
 
 
 def _at_rest(smp: PalmSample) -> PalmSample:

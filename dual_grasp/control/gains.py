@@ -26,10 +26,11 @@ class AdmittanceGains:
     presqueeze_time : s, pre-squeeze duration before s = 0.
     squeeze_ramp_time : s, duration of the 0 → f_p(0) ramp at the start of the pre-squeeze.
     release_time : s, duration of the f_p → 0 ramp on release.
-    stop_time : s, duration of the path-speed ramp to rest on a controlled stop.
     stale_timeout : s, age above which a joint-state or wrench input is a fault.
     start_tolerance : (2,) [m, rad], palm pose error allowed when the pre-squeeze starts.
-    slip_ratio : 1, measured |f_T|/(μ|f_N|) above which slip is reported.
+    slip_ratio : 1, measured |f_T|/(μ|f_N|) above which a palm counts as slipping.
+    detect_time : s, how long slipping or crushing must last before the controller reacts.
+    crush_margin : N, measured internal force above the plan's fp_max by more than this is crushing.
     """
 
     M_t: np.ndarray
@@ -42,10 +43,11 @@ class AdmittanceGains:
     presqueeze_time: float = 3.0
     squeeze_ramp_time: float = 2.0
     release_time: float = 1.0
-    stop_time: float = 0.5
     stale_timeout: float = 0.020
     start_tolerance: tuple[float, float] = (0.005, 0.05)
     slip_ratio: float = 1.0
+    detect_time: float = 0.05
+    crush_margin: float = 5.0
 
     def __post_init__(self) -> None:
         for name in ("M_t", "D_t", "K_t", "M_r", "D_r", "K_r"):
@@ -56,8 +58,8 @@ class AdmittanceGains:
                 raise ConfigError(_KEY[name], "masses must be > 0, damping and stiffness >= 0")
             a.setflags(write=False)
             object.__setattr__(self, name, a)
-        for name in ("k_pose", "presqueeze_time", "squeeze_ramp_time", "release_time", "stop_time",
-                     "stale_timeout", "slip_ratio"):
+        for name in ("k_pose", "presqueeze_time", "squeeze_ramp_time", "release_time", "stale_timeout",
+                     "slip_ratio", "detect_time", "crush_margin"):
             v = getattr(self, name)
             if not math.isfinite(v) or v <= 0:
                 raise ConfigError(name, f"must be a finite number > 0, got {v}")
@@ -67,8 +69,8 @@ class AdmittanceGains:
 
 _KEY = {"M_t": "translational.M", "D_t": "translational.D", "K_t": "translational.K",
         "M_r": "rotational.M", "D_r": "rotational.D", "K_r": "rotational.K"}
-_SCALARS = ("pose_feedback", "presqueeze_time", "squeeze_ramp_time", "release_time", "stop_time", "stale_timeout",
-            "slip_ratio")
+_SCALARS = ("pose_feedback", "presqueeze_time", "squeeze_ramp_time", "release_time", "stale_timeout",
+            "slip_ratio", "detect_time", "crush_margin")
 
 
 def gains_from_dict(d: Any) -> AdmittanceGains:
@@ -93,7 +95,8 @@ def gains_from_dict(d: Any) -> AdmittanceGains:
     tol = _numbers(d["start_tolerance"], "start_tolerance", 2)
     return AdmittanceGains(**mats, k_pose=scal["pose_feedback"], presqueeze_time=scal["presqueeze_time"],
                            squeeze_ramp_time=scal["squeeze_ramp_time"], release_time=scal["release_time"],
-                           stop_time=scal["stop_time"], stale_timeout=scal["stale_timeout"],
+                           stale_timeout=scal["stale_timeout"], detect_time=scal["detect_time"],
+                           crush_margin=scal["crush_margin"],
                            start_tolerance=(float(tol[0]), float(tol[1])), slip_ratio=scal["slip_ratio"])
 
 

@@ -57,6 +57,7 @@ class PalmSample:
     R_other : (3, 3) desired orientation of the other palm (rotates its F/T reading to F_0).
     r_BEl, r_BEr : (3,) m contact centres relative to B.
     R_0l : (3, 3) F_l axes in F_0.
+    sd, sdd : planned path speed ṡ (1/s) and acceleration s̈ (1/s²).
     """
 
     s: float
@@ -72,6 +73,8 @@ class PalmSample:
     r_BEl: np.ndarray
     r_BEr: np.ndarray
     R_0l: np.ndarray
+    sd: float = 0.0
+    sdd: float = 0.0
 
 
 class PlanReference:
@@ -103,6 +106,11 @@ class PlanReference:
         self.t_e = float(self.t[-1] - self.t[0])
         self.n = n
         self.s = np.asarray(smp.s, dtype=float)
+        self.sd = np.asarray(smp.sd, dtype=float)
+        self.sdd = np.asarray(smp.sdd, dtype=float)
+        self._s_monotone = np.maximum.accumulate(self.s)
+        self.theta = np.asarray(smp.theta, dtype=float)
+        self.fp_min = float(plan.params.fp_min)
         self.f_p = np.asarray(smp.f_p, dtype=float)
         self.R_0l = R @ scene.R_bl
         self.normal = self.R_0l[:, :, 2].copy()
@@ -145,4 +153,14 @@ class PlanReference:
             r_BEl=self.r_BEl[k],
             r_BEr=self.r_BEr[k],
             R_0l=self.R_0l[k],
+            sd=c0 * self.sd[i] + c1 * self.sd[j],
+            sdd=c0 * self.sdd[i] + c1 * self.sdd[j],
         )
+
+    def theta_at(self, tau: float) -> np.ndarray:
+        """Object XYZ Euler angles θ (3,) rad at plan time ``tau`` (nearest sample)."""
+        return self.theta[min(max(int(round(tau / self.h)), 0), self.n - 1)]
+
+    def tau_of_s(self, s: float) -> float:
+        """Plan time (s from the first sample) at which the plan reaches path parameter ``s``."""
+        return float(np.interp(s, self._s_monotone, self.t - self.t0))

@@ -99,13 +99,16 @@ def _demo(args: argparse.Namespace) -> int:
 
     opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
                        fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,
-                       intervals=args.intervals)
+                       intervals=args.intervals, video=args.video)
     try:
         res = run_demo(opts)
     except DemoInterrupted as exc:
         print(f"dual-grasp demo: {exc}", file=sys.stderr)
         return 130
     print(f"wrote {res.plan_file}, {res.bag}, {res.report}" + "".join(f"\n  {p.name}" for p in res.plots))
+    if (v := res.video) is not None:
+        print(f"  {v.file.name}: {v.frames} frames {v.width}×{v.height} at {v.fps:g} fps, {v.size_bytes / 1e3:.0f} kB, "
+              f"{v.render_s_per_frame * 1e3:.0f} ms per frame to render, {v.total_s:.1f} s in all")
     print(summary_table(res))
     return 0
 
@@ -141,6 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=FsPath, default=FsPath("runs/demo"), help="run directory (default runs/demo)")
     p.add_argument("--realtime", action="store_true", help="wall-clock paced simulator (default: lockstep)")
     p.add_argument("--processes", action="store_true", help="each node as its own process over DDS")
+    p.add_argument("--video", action="store_true", help="also render the run offscreen to run.mp4 (one process only)")
     p.set_defaults(func=_demo)
     p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
     p.add_argument("bag", type=FsPath, help="truncated run.mcap")

@@ -100,3 +100,11 @@ def test_bad_inputs_are_config_errors(scene_qpos, tmp_path):
         render_video(xml, qpos[:, :-1], 25.0, tmp_path / "run.mp4")
     with pytest.raises(ConfigError, match="even"):
         render_video(xml, qpos, 25.0, tmp_path / "run.mp4", width=161)
+
+
+def test_demo_video_with_processes_is_a_one_line_error(tmp_path, capsys):
+    from dual_grasp.cli import main
+
+    assert main(["demo", "--processes", "--video", "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "dual-grasp demo: error: --video: is supported in one process only; drop --processes", err

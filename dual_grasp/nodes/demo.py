@@ -12,7 +12,9 @@ time in both; the analysis reads those).
 Run: pre-squeeze (``presqueeze_time`` of the gains, support under the box), execution of the plan,
 ``hold`` s of hold; the recording is then finalised and the grasp released. Afterwards
 ``plan.json``, ``run.mcap``, ``report.md``, ``metrics.json`` and the plots are in the run
-directory (the analysis is that of ``dual-grasp analyze``).
+directory (the analysis is that of ``dual-grasp analyze``). With ``video`` (in one process only) the
+simulator's qpos is kept every 1/``VIDEO_FPS`` s of sim time and, after the run, rendered offscreen to
+``run.mp4`` (:mod:`dual_grasp.sim.render`; the control loop only pays for the copies).
 
 Lockstep: the controllers step on each joint-state message (``trigger: joint_states``) on the
 simulator's stamps; realtime: the fake hardware steps on a 500 Hz wall-clock timer and the
@@ -36,6 +38,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
+from typing import TYPE_CHECKING
 
 import yaml
 
@@ -44,8 +47,12 @@ from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
 
+if TYPE_CHECKING:
+    from dual_grasp.sim.render import QposFrames, VideoInfo
+
 STATE_DECIMATION = 5
 START_MARGIN = 0.2  # s of sim time between the plan's arrival and the start of the pre-squeeze
+VIDEO_FPS = 25.0  # frames per s of sim time (played back at real speed)
 
 
 class DemoInterrupted(DualGraspError):
@@ -65,6 +72,7 @@ class DemoOptions:
     processes: bool = False
     hold: float = 0.5  # s after s = 1
     intervals: int = 0  # 0 = planner default
+    video: bool = False  # also render run.mp4 (in one process only)
 
 
 @dataclass
@@ -84,6 +92,7 @@ class DemoResult:
     total_wall: float = 0.0
     published: dict[str, int] = field(default_factory=dict)  # in-process only
     recorded: dict[str, int] = field(default_factory=dict)
+    video: VideoInfo | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -173,7 +182,7 @@ def _phase(t: float, t_start: float, t_e: float) -> str:
 
 # ----------------------------------------------------------------------------- in one process
 def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
-                    res: DemoResult, stop: threading.Event) -> object:
+                    res: DemoResult, stop: threading.Event, frames: QposFrames | None = None) -> object:
     import rclpy
     from dual_grasp_msgs.srv import PlanGrasp
     from rclpy.experimental import EventsExecutor
@@ -221,6 +230,8 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         k = 0
         while hw.sim is None or hw.sim.t < t_end:
             ex.spin_once(timeout_sec=0.05)
+            if frames is not None and hw.sim is not None:
+                frames.sample(hw.sim.data)
             k += 1
             if k % 256 == 0 and hw.sim is not None:
                 bar.update(hw.sim.t, _phase(hw.sim.t, t_start, plan.t_e))
@@ -423,17 +434,26 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         raise ConfigError("--scene", f"{opts.scene} is not a file")
     if opts.hold < 0:
         raise ConfigError("--hold", f"must be >= 0 s, got {opts.hold}")
+    if opts.video and opts.processes:
+        raise ConfigError("--video", "is supported in one process only; drop --processes")
     req = _request_fields(opts)
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap")
-    for stale in (res.bag, res.plan_file):
+    for stale in (res.bag, res.plan_file, opts.out / "run.mp4"):
         stale.unlink(missing_ok=True)
     start_delay = load_gains().presqueeze_time + START_MARGIN
     params = write_params(opts, res.bag, start_delay)
+    frames = None
+    if opts.video:
+        from dual_grasp.sim.render import QposFrames
+
+        frames = QposFrames(VIDEO_FPS)
     with _stop_on_signals() as stop:
-        run = _run_processes if opts.processes else _run_in_process
-        plan = run(opts, params, req, start_delay, res, stop)
+        if opts.processes:
+            plan = _run_processes(opts, params, req, start_delay, res, stop)
+        else:
+            plan = _run_in_process(opts, params, req, start_delay, res, stop, frames)
     if opts.processes:
         from dual_grasp.analysis.bag import read_bag
 
@@ -442,6 +462,10 @@ def run_demo(opts: DemoOptions) -> DemoResult:
     res.metrics = compute_metrics(data)
     res.plots = plot_run(data, opts.out)
     res.report = write_report(res.metrics, str(res.bag), res.plots, opts.out)
+    if frames is not None and frames.qpos:
+        from dual_grasp.sim.render import render_video
+
+        res.video = render_video(frames.model, frames.qpos, VIDEO_FPS, opts.out / "run.mp4")
     res.total_wall = time.perf_counter() - t_wall
     return res
 

@@ -199,9 +199,11 @@ class ControllerRig:
             self.executor.spin_once(timeout_sec=0.02)
 
     def inputs(self, t: float, q: np.ndarray, wrench_left: np.ndarray | None = None) -> None:
+        """Joint state q and both F/T readings at t: palms pressed with 30 N unless ``wrench_left`` is given."""
         for side in SIDES:
             w = WrenchStamped()
             w.header.stamp = _stamp(t)
+            w.wrench.force.z = -30.0
             if side == "left" and wrench_left is not None:
                 w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = map(float, wrench_left[:3])
             self.pub_w[side].publish(w)

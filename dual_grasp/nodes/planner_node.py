@@ -132,7 +132,7 @@ class PlannerNode(Node):
             if not math.isfinite(v):
                 raise ConfigError(name, f"must be a finite number, got {v!r}")
         if not 0 <= intervals <= MAX_INTERVALS:
-            raise ConfigError("intervals", f"must be in [0, {MAX_INTERVALS}] (0 = planner default), got {intervals}")
+            raise ConfigError("intervals", f"must be >= 0 (0 = planner default), <= {MAX_INTERVALS}; got {intervals}")
         if max_iter < 1:
             raise ConfigError("max_iter", f"the IPOPT iteration limit must be >= 1, got {max_iter}")
         if start_delay < 0:

@@ -46,6 +46,9 @@ class ClosedLoopResult:
     sliding_ratio : (k, 2) ground-truth |f_T|/(μ f_N) with the true μ.
     coupled_ratio : (k, 2) ground-truth √((f_T/μ)² + (t_N/μ_t)²)/f_N, μ_t = (2/3)μR.
     object_pos : (k, 3) m, box COM (ground truth).
+    object_rot : (k, 3, 3) box orientation R_0b (ground truth).
+    q, qd : (k, 2, 6) joint angles (rad) and velocities (rad/s) [side, joint], UR joint order.
+    contact_force : (k, 2, 3) N, force each palm exerts on the box, F_0 (ground truth).
     metrics : dict of the acceptance figures (see :func:`metrics`).
     """
 
@@ -63,6 +66,10 @@ class ClosedLoopResult:
     sliding_ratio: np.ndarray
     coupled_ratio: np.ndarray
     object_pos: np.ndarray
+    object_rot: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    contact_force: np.ndarray
     metrics: dict[str, float]
 
 
@@ -124,6 +131,10 @@ def run_closed_loop(
     sliding = np.zeros((steps, 2))
     coupled = np.zeros((steps, 2))
     obj = np.zeros((steps, 3))
+    obj_rot = np.zeros((steps, 3, 3))
+    q_all = np.zeros((steps, 2, 6))
+    qd_all = np.zeros((steps, 2, 6))
+    cf = np.zeros((steps, 2, 3))
     plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
     mu = scene.mu
     mu_t = 2.0 / 3.0 * mu * scene.contact_radius
@@ -147,6 +158,7 @@ def run_closed_loop(
         t[k] = readings.t
         T_b = readings.object_pose
         obj[k] = T_b[:3, 3]
+        obj_rot[k] = T_b[:3, :3]
         R_0l = T_b[:3, :3] @ scene.R_bl
         tau = min(max(readings.t - t_start, 0.0), t_e)
         i = min(int(round(tau / plan.dt)), len(smp) - 1)
@@ -157,6 +169,7 @@ def run_closed_loop(
             sign = 1.0 if side == "left" else -1.0
             f_n[k, j] = sign * float(R_0l[:, 2] @ f0)
             cw = readings.contact_wrench[side]
+            q_all[k, j], qd_all[k, j], cf[k, j] = readings.q[side], readings.qd[side], cw[:3]
             fl = R_0l.T @ cw[:3]
             fn = sign * fl[2]
             f_n_true[k, j] = fn
@@ -173,7 +186,8 @@ def run_closed_loop(
                 palm[k, j] = (np.linalg.norm(rel[:3, 3] - palm_ref[side][:3, 3]) * 1e3, math.degrees(ang))
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
-                           coupled_ratio=coupled, object_pos=obj, metrics={})
+                           coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,
+                           contact_force=cf, metrics={})
     return dataclasses.replace(res, metrics=metrics(res))
 
 

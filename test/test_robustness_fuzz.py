@@ -219,5 +219,7 @@ def test_fuzzing_findings_stay_fixed(plan_dict):
     bad["samples"]["s"][0] = 10**400
     with pytest.raises(DualGraspError, match="samples.s"):
         Plan.from_dict(bad)
+    with pytest.raises(DualGraspError, match="knots"):
+        Path.from_dict({**PATH, "knots": [10**400] * 18})
     with pytest.raises(DualGraspError, match="repeat each at most 1 time"):
         Path(np.zeros((4, 3)), np.zeros((4, 3)), 1, [0, 0, 0.5, 0.5, 1, 1])

@@ -227,7 +227,10 @@ class Path:
         if knots is None:
             t = _clamped_uniform_knots(count, degree)
         else:
-            t = np.array(knots, dtype=float)
+            try:
+                t = np.array(knots, dtype=float)
+            except (OverflowError, TypeError, ValueError):
+                raise ConfigError("knots", f"{where}must be a list of finite numbers or null") from None
             if t.ndim != 1 or t.size != count + degree + 1:
                 raise ConfigError("knots", f"{where}must have {count + degree + 1} entries "
                                   f"(control points + degree + 1), got {t.size}; or give null for clamped uniform")

@@ -13,6 +13,7 @@ spinning (bad parameter, unreadable scene file) ends it with one log line and ex
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -44,12 +45,17 @@ def run_node(
         Executor class or factory, e.g. ``MultiThreadedExecutor`` for a node whose
         callbacks must run concurrently.
 
+    Unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set, it is set to ``LOCALHOST``.
+
     Returns
     -------
     int
         0 after a normal shutdown (SIGINT, SIGTERM, context shut down), 2 after a
         DualGraspError.
     """
+    # The graph is open by default (issue 7 row 12): discovery stays on this machine unless the
+    # user chose otherwise. rmw reads it when the context starts, so set it before rclpy.init.
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(args=list(sys.argv if args is None else args))
     node: Node | None = None
     name = getattr(factory, "__name__", "dual_grasp")

@@ -6,8 +6,8 @@ and ``recorder_node``. By default they share this process and one
 ``rclpy.experimental.EventsExecutor``; with ``processes=True`` each runs as its console script
 and they talk over DDS (localhost). All take their parameters from one generated
 ``params.yaml`` (``--ros-args --params-file``), written into the run directory. MCAP log times are
-sim time in one process and wall-clock receive times with ``processes`` (header stamps are sim
-time in both; the analysis reads those).
+receive times in sim time (the recorder's clock follows ``/clock``; its topic discovery runs on a
+steady wall-clock timer, so it goes on while the sim clock stands still).
 
 Run: pre-squeeze (``presqueeze_time`` of the gains, support under the box), execution of the plan,
 ``hold`` s of hold; the recording is then finalised and the grasp released. Afterwards
@@ -127,9 +127,7 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
         # lockstep: the controllers run on the simulator's stamps, no /clock subscription needed
         "admittance_node": {"scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
                             "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION},
-        # the recorder's discovery timer runs on its ROS clock, which under use_sim_time stands still until the
-        # simulator starts: as a process (started before the others) it records in wall-clock log time
-        "recorder": {"output": str(bag.resolve()), "use_sim_time": not opts.processes},
+        "recorder": {"output": str(bag.resolve()), "use_sim_time": True},
     }
     f = opts.out / "params.yaml"
     f.write_text(yaml.safe_dump({k: {"ros__parameters": v} for k, v in params.items()}, sort_keys=False),

@@ -5,7 +5,8 @@ Parameters (``--ros-args -p name:=value``):
 - ``output`` (string, default ``runs/<YYYYmmdd-HHMMSS>/run.mcap``): file to write.
 - ``topics`` (string array, default empty = all): topics to record.
 - ``exclude`` (string array): topics never recorded.
-- ``discovery_period`` (s, default 0.2): how often the graph is polled for new topics.
+- ``discovery_period`` (s, default 0.2): how often the graph is polled for new topics, in wall-clock
+  (steady) time, so discovery goes on while ``/clock`` stands still or has not started.
 - ``depth`` (default 1000): subscription queue depth (a 500 Hz burst of 2 s).
 
 Topics are subscribed serialized (``raw=True``: no deserialization), with a QoS compatible with every
@@ -30,6 +31,7 @@ import time
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
@@ -121,7 +123,7 @@ class RecorderNode(Node):
         self._close_lock = threading.Lock()
         self.get_logger().info(f"recording to {out}")
         self.discover()
-        self._timer = self.create_timer(period, self.discover)
+        self._timer = self.create_timer(period, self.discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _string_list(self, name: str) -> list[str]:
         try:

@@ -28,7 +28,16 @@ from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start  # noqa: E402
 from dual_grasp.planning.ocp import ReducedOcp  # noqa: E402
 from dual_grasp.planning.plain import PlainOcp  # noqa: E402
-from dual_grasp.planning.planner import DEFAULT_INTERVALS, WARM_SLOWDOWN, PlanOptions, prepare, sample_plan, solve_ocp  # noqa: E402
+from dual_grasp.planning.planner import (  # noqa: E402
+    DEFAULT_INTERVALS,
+    REFINE_PASSES,
+    WARM_SLOWDOWN,
+    PlanOptions,
+    prepare,
+    sample_plan,
+    solve_ocp,
+    verified_plan,
+)
 
 MOTIONS = ("3d1", "3d2", "6d1", "6d2")
 MODES = ("constant", "variable")
@@ -40,6 +49,10 @@ def machine() -> str:
         f"{platform.node()} {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
         f"python {platform.python_version()}, casadi {casadi.__version__}, numpy {np.__version__}"
     )
+
+
+def quiet(_msg: str) -> None:
+    """Progress sink: the benchmark prints its own table."""
 
 
 def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None) -> dict[str, object]:
@@ -55,18 +68,18 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
         builds.append(ocp.build_time_s)
         guess = warm_start(bound, prob.coeffs, prob.cones, prob.setup, WARM_SLOWDOWN)
         uniform = ocp.solve(guess)
-        res = solve_ocp(ocp, guess, True, lambda _m: None)
-        solves.append(res.wall_time_s)
+        candidates = solve_ocp(ocp, guess, REFINE_PASSES, quiet)
+        solves.append(candidates[-1].wall_time_s)
     cold = None
     for _ in range(repeat):
-        cold = solve_ocp(ocp, cold_start(prob.setup), True, lambda _m: None)
+        cold = solve_ocp(ocp, cold_start(prob.setup), REFINE_PASSES, quiet)[-1]
         colds.append(cold.wall_time_s)
-    plan = sample_plan(scene, path, mode, prob.model, res, prob.setup, bound.t_lb, opts.max_dt, builds[-1])
+    plan = verified_plan(prob, candidates, bound.t_lb, opts, builds[-1], quiet)
     row: dict[str, object] = {
-        "motion": motion, "mode": mode, "status": res.status, "iter": res.iterations,
+        "motion": motion, "mode": mode, "status": plan.solver.status, "iter": plan.solver.iterations,
         "build": statistics.median(builds), "bound": statistics.median(bounds), "solve": statistics.median(solves),
         "cold": statistics.median(colds), "cold_iter": cold.iterations if cold else 0,
-        "cold_obj": cold.objective if cold else float("nan"), "obj": res.objective, "uniform_obj": uniform.objective,
+        "cold_obj": cold.objective if cold else float("nan"), "obj": plan.objective, "uniform_obj": uniform.objective,
         "worst": max(plan.extras["recheck"].values()), "summary": summarize(plan),
     }  # fmt: skip
     if plain:

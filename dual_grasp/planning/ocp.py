@@ -45,7 +45,9 @@ class OcpSetup:
     u_max : (2,) jerk bounds of eq 29h [s⁻³, N s⁻³].
     qd_max : (6,) joint-speed limits of eq 29e (rad/s), the same for both robots.
     interior : constraint check points inside each interval (besides the nodes).
-    step_band : (lo, hi) bounds of each interval duration relative to t_e/N.
+    step_band : (lo, hi) bounds of each interval duration, per refinement pass, relative to its
+        value at the start of the pass.
+    stretch_cap : (lo, hi) bounds of each duration relative to the uniform grid over all passes.
     max_iter, tol : IPOPT settings.
     """
 
@@ -59,6 +61,7 @@ class OcpSetup:
     qd_max: np.ndarray
     interior: int = 2
     step_band: tuple[float, float] = (0.5, 2.0)
+    stretch_cap: tuple[float, float] = (1 / 3, 3.0)
     max_iter: int = 1000
     tol: float = 1e-8
 
@@ -220,19 +223,24 @@ class ReducedOcp:
         sol, wall = self._run(self._solver, self.pack(guess), self._lbw, self._ubw, self._lbg, self._ubg)
         return self._result(sol, self._solver.stats(), wall, "uniform grid", progress)
 
-    def refine(self, uniform: OcpResult, progress: Callable[[str], None] | None = None) -> OcpResult:
-        """Free the interval durations within ``step_band`` × their uniform value, from the uniform optimum."""
-        lo, hi = self.setup.step_band
-        n = self.setup.intervals
+    def refine(self, start: OcpResult, uniform: OcpResult, progress: Callable[[str], None] | None = None) -> OcpResult:
+        """Free the interval durations, from the optimum ``start`` (the uniform one or a refined one).
+
+        Each duration may move within ``step_band`` × its value in ``start``, and never beyond
+        ``stretch_cap`` × its uniform value, so the interior checks stay dense enough.
+        """
+        st = self.setup
+        n = st.intervals
+        h_start, h_uni = start.raw["x"][:n], uniform.raw["x"][:n]
         lbw, ubw = self._lbw.copy(), self._ubw.copy()
-        h0 = uniform.raw["x"][:n]
-        lbw[:n], ubw[:n] = lo * h0, hi * h0
+        lbw[:n] = np.maximum(st.step_band[0] * h_start, st.stretch_cap[0] * h_uni)
+        ubw[:n] = np.minimum(st.step_band[1] * h_start, st.stretch_cap[1] * h_uni)
         lbg, ubg = self._lbg.copy(), self._ubg.copy()
         lbg[-(n - 1) :], ubg[-(n - 1) :] = -np.inf, np.inf  # untie the durations
-        duals = dict(uniform.raw)
+        duals = dict(start.raw)
         duals["lam_g"] = duals["lam_g"].copy()
         duals["lam_g"][-(n - 1) :] = 0.0  # the untied rows no longer act
-        sol, wall = self._run(self._refiner, uniform.raw["x"], lbw, ubw, lbg, ubg, duals)
+        sol, wall = self._run(self._refiner, start.raw["x"], lbw, ubw, lbg, ubg, duals)
         return self._result(sol, self._refiner.stats(), wall, "free switching times", progress)
 
     def _run(self, solver: ca.Function, x0: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, lbg: np.ndarray,

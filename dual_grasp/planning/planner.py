@@ -72,6 +72,7 @@ class PlanOptions:
 
 DEFAULT_INTERVALS = 40
 WARM_SLOWDOWN = 1.25  # the jerk limit makes the optimum this much slower than the bound
+REFINE_PASSES = 2  # the second pass re-centres the duration band; a third gained < 0.01 % in trials
 
 
 def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tuple[str, int, float, float]:
@@ -169,41 +170,65 @@ def plan_grasp(
     ocp = ReducedOcp(coeffs, cones, setup)
     say(f"OCP built in {ocp.build_time_s:.2f} s; solving with IPOPT ...")
     guess = warm_start(bound, coeffs, cones, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
-    res = solve_ocp(ocp, guess, opts.refine, say)
+    candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine else 0, say)
+    res = candidates[0]
     if not res.success:
         raise SolverError(
             res.status,
             f"IPOPT did not converge after {res.iterations} iterations on {path.name} ({mode}); "
             "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
         )
-    plan = sample_plan(scene, path, mode, model, res, setup, bound.t_lb, opts.max_dt, ocp.build_time_s)
+    plan = verified_plan(prob, candidates, bound.t_lb, opts, ocp.build_time_s, say)
     worst = max(plan.extras["recheck"].values())
-    if worst > 1.0 + opts.tolerance:
-        name = max(plan.extras["recheck"], key=plan.extras["recheck"].get)
-        raise SolverError(
-            "recheck",
-            f"the sampled plan violates '{name}' by {100 * (worst - 1):.1f} % (> {100 * opts.tolerance:.0f} %); "
-            "try more --intervals",
-        )
     say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
         f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
     return plan
 
 
-def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, refine: bool, say: Progress) -> OcpResult:
-    """Uniform-grid solve, then (optionally) the free-switching-time refinement.
+def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> list[OcpResult]:
+    """Uniform-grid solve, then up to ``passes`` free-switching-time refinements.
 
-    The refinement starts from the uniform optimum, which is feasible for it, so it is kept
-    only when it converged to a lower objective; the reported iterations and wall time are
-    those of both stages together.
+    Each pass starts from the previous optimum, which is feasible for it, and is kept only if
+    it lowers the objective. Returns the candidates in the order found (the last is the best);
+    every one carries the iterations and wall time of all passes run.
     """
-    res = ocp.solve(guess, say)
-    if not (refine and res.success):
-        return res
-    fine = ocp.refine(res, say)
-    best = fine if fine.success and fine.objective <= res.objective else res
-    return dataclasses.replace(
-        best, iterations=res.iterations + fine.iterations, wall_time_s=res.wall_time_s + fine.wall_time_s
+    uniform = ocp.solve(guess, say)
+    found, runs = [uniform], [uniform]
+    while uniform.success and len(runs) <= passes:
+        nxt = ocp.refine(found[-1], uniform, say)
+        runs.append(nxt)
+        if not (nxt.success and nxt.objective < found[-1].objective - 1e-9):
+            break
+        found.append(nxt)
+    its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs)
+    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
+
+
+def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts: PlanOptions,
+                  build_time_s: float, say: Progress) -> Plan:  # fmt: skip
+    """The best candidate whose sampled plan passes the fine-grid re-check.
+
+    Best objective first; a refinement that stretched intervals until the fine grid sees a
+    violation falls back to the previous candidate.
+
+    Raises
+    ------
+    SolverError
+        When no candidate passes ("recheck" status).
+    """
+    for res in reversed(candidates):
+        plan = sample_plan(prob.scene, prob.path, prob.setup.mode, prob.model, res, prob.setup, t_lb, opts.max_dt,
+                           build_time_s)  # fmt: skip
+        ratios = plan.extras["recheck"]
+        worst = max(ratios.values())
+        if worst <= 1.0 + opts.tolerance:
+            return plan
+        name = max(ratios, key=ratios.get)
+        say(f"candidate violates '{name}' by {100 * (worst - 1):.1f} % on the fine grid; trying the previous one")
+    raise SolverError(
+        "recheck",
+        f"the sampled plan violates '{name}' by {100 * (worst - 1):.1f} % (> {100 * opts.tolerance:.0f} %); "
+        "try more --intervals",
     )
 
 

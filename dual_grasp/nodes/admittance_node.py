@@ -17,6 +17,10 @@ Parameters: ``side`` ('left' | 'right'), ``scene_file`` ('' = shipped), ``gains_
 step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (+1 | −1),
 ``state_decimation`` (publish AdmittanceState every N-th step and on every state change; 1).
 
+The node is named ``admittance_node``; run two with distinct names (the demo uses
+``admittance_left``/``admittance_right``: ``--ros-args -r __node:=admittance_left``, or ``name=`` in
+Python), and key their ``--params-file`` sections by those names.
+
 Joint states and wrenches are subscribed raw and the command published as bytes through
 :mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget, README "Lockstep speed").
 """
@@ -52,8 +56,8 @@ def _seconds(stamp) -> float:
 class AdmittanceNode(Node):
     """Thin ROS adapter around one :class:`AdmittanceController`."""
 
-    def __init__(self, parameter_overrides: list[Parameter] | None = None) -> None:
-        super().__init__("admittance_node", parameter_overrides=parameter_overrides)
+    def __init__(self, parameter_overrides: list[Parameter] | None = None, name: str = "admittance_node") -> None:
+        super().__init__(name, parameter_overrides=parameter_overrides)
         side = self.declare_parameter("side", "left").value
         if side not in SIDES:
             raise ConfigError("side", f"must be 'left' or 'right', got {side!r}")

@@ -2,7 +2,7 @@
 
 Nodes: ``planner_node`` (plans through its ``/planner/plan_grasp`` service and publishes the plan,
 stamped with the execution start), ``fake_hardware_node`` (MuJoCo), two ``admittance_node``
-and ``recorder_node``. By default they share this process and one
+(named ``admittance_left`` and ``admittance_right``) and ``recorder_node``. By default they share this process and one
 ``rclpy.experimental.EventsExecutor``; with ``processes=True`` each runs as its console script
 and they talk over DDS (localhost). All take their parameters from one generated
 ``params.yaml`` (``--ros-args --params-file``), written into the run directory. MCAP log times are
@@ -125,8 +125,9 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
                          "start_delay": start_delay, "use_sim_time": True},
         "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene},
         # lockstep: the controllers run on the simulator's stamps, no /clock subscription needed
-        "admittance_node": {"scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
-                            "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION},
+        **{f"admittance_{side}": {"side": side, "scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
+                                  "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION}
+           for side in SIDES},
         "recorder": {"output": str(bag.resolve()), "use_sim_time": True},
     }
     f = opts.out / "params.yaml"
@@ -184,7 +185,6 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
     import rclpy
     from dual_grasp_msgs.srv import PlanGrasp
     from rclpy.experimental import EventsExecutor
-    from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
     from dual_grasp.nodes.admittance_node import AdmittanceNode
@@ -198,7 +198,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
     try:
         planner = PlannerNode()
         hw = FakeHardwareNode()
-        ctrls = [AdmittanceNode([Parameter("side", value=s)]) for s in SIDES]
+        ctrls = [AdmittanceNode(name=f"admittance_{s}") for s in SIDES]
         rec = RecorderNode()
         client_node = rclpy.create_node("demo")
         nodes = [planner, hw, *ctrls, rec, client_node]
@@ -289,7 +289,8 @@ class _Processes:
         self.procs: dict[str, subprocess.Popen] = {}
         self._logs = []
         for name, extra in (("recorder_node", []), ("fake_hardware_node", []),
-                            ("admittance_left", ["-p", "side:=left"]), ("admittance_right", ["-p", "side:=right"]),
+                            ("admittance_left", ["-r", "__node:=admittance_left"]),
+                            ("admittance_right", ["-r", "__node:=admittance_right"]),
                             ("planner_node", [])):
             script = "admittance_node" if name.startswith("admittance") else name
             log = open(logdir / f"{name}.log", "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()

@@ -38,7 +38,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -48,6 +48,7 @@ from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
 
 if TYPE_CHECKING:
+    from dual_grasp.planning.plan import Plan
     from dual_grasp.sim.render import QposFrames, VideoInfo
 
 STATE_DECIMATION = 5
@@ -175,6 +176,18 @@ def _stop_on_signals() -> Iterator[threading.Event]:
             signal.signal(sig, h)
 
 
+def _accept_plan(resp: Any, res: DemoResult) -> tuple[Plan, float]:
+    """The planner's PlanGrasp answer as a Plan, written to plan.json, and its execution start (s)."""
+    from dual_grasp.nodes.convert import msg_to_plan
+
+    if not resp.success:
+        raise DualGraspError(f"planner: {resp.message}")
+    plan = msg_to_plan(resp.plan)
+    plan.write_json(res.plan_file)
+    res.t_e = plan.t_e
+    return plan, resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
+
+
 def _phase(t: float, t_start: float, t_e: float) -> str:
     return "presqueeze" if t < t_start else "executing" if t < t_start + t_e else "holding"
 
@@ -188,7 +201,6 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
     from rclpy.signals import SignalHandlerOptions
 
     from dual_grasp.nodes.admittance_node import AdmittanceNode
-    from dual_grasp.nodes.convert import msg_to_plan
     from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
     from dual_grasp.nodes.planner_node import SERVICE, PlannerNode
     from dual_grasp.nodes.recorder_node import RecorderNode, drain
@@ -214,13 +226,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
                 raise DemoInterrupted("interrupted while planning; nothing executed")
             ex.spin_once(timeout_sec=0.1)
         res.plan_wall = time.perf_counter() - t0
-        resp = future.result()
-        if not resp.success:
-            raise DualGraspError(f"planner: {resp.message}")
-        plan = msg_to_plan(resp.plan)
-        plan.write_json(res.plan_file)
-        t_start = resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
-        res.t_e = plan.t_e
+        plan, t_start = _accept_plan(future.result(), res)
         t_end = t_start + plan.t_e + opts.hold
         bar = Progress(t_end)
         t0 = time.perf_counter()
@@ -333,7 +339,6 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
     from std_msgs.msg import Float64MultiArray
 
     from dual_grasp.nodes import cdr
-    from dual_grasp.nodes.convert import msg_to_plan
     from dual_grasp.nodes.planner_node import SERVICE
 
     procs = _Processes(params, opts.out / "logs")
@@ -367,13 +372,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
                                                      intervals=int(opts.intervals), **req))
         wait(future.done, "the planner", 600.0)
         res.plan_wall = time.perf_counter() - t0
-        resp = future.result()
-        if not resp.success:
-            raise DualGraspError(f"planner: {resp.message}")
-        plan = msg_to_plan(resp.plan)
-        plan.write_json(res.plan_file)
-        t_start = resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
-        res.t_e = plan.t_e
+        plan, t_start = _accept_plan(future.result(), res)
         t_end = t_start + plan.t_e + opts.hold
         bar = Progress(t_end)
         t0 = time.perf_counter()

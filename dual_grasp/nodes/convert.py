@@ -35,7 +35,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.planning.plan import SCHEMA, SIDES, Plan
+from dual_grasp.planning.plan import SCHEMA, SIDES, Plan, plain_data
 
 FRAME_ID = "world"  # F_0
 
@@ -162,8 +162,8 @@ def plan_to_msg(plan: Plan, stamp: Time) -> GraspPlan:
     msg.right_base = _pose(plan.robots["right"].base)
     msg.right_tool = _pose(plan.robots["right"].tool)
 
-    msg.path_yaml = yaml.safe_dump(_plain(plan.path), sort_keys=False)
-    msg.extras_json = json.dumps(_plain(plan.extras)) if plan.extras else ""
+    msg.path_yaml = yaml.safe_dump(plain_data(plan.path), sort_keys=False)
+    msg.extras_json = json.dumps(plain_data(plan.extras)) if plan.extras else ""
 
     msg.time_from_start = _seq(smp.t)
     for name in _SCALARS:
@@ -375,19 +375,6 @@ def _matrix(p: Pose, field: str) -> np.ndarray:
     T[:3, :3] = Rotation.from_quat(quat).as_matrix()
     T[:3, 3] = (p.position.x, p.position.y, p.position.z)
     return T
-
-
-def _plain(x: Any) -> Any:
-    """``x`` with numpy arrays/scalars replaced by lists/floats (for YAML and JSON)."""
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_plain(v) for v in x]
-    return x
 
 
 def _in_msg_terms(exc: ConfigError) -> ConfigError:

@@ -145,11 +145,11 @@ class Plan:
             "t_e": self.t_e,
             "objective": self.objective,
             "solver": dataclasses.asdict(self.solver),
-            "params": _jsonable(dataclasses.asdict(self.params)),
+            "params": plain_data(dataclasses.asdict(self.params)),
             "robots": {k: {"base": v.base.tolist(), "tool": v.tool.tolist()} for k, v in self.robots.items()},
-            "path": _jsonable(self.path),
+            "path": plain_data(self.path),
             "samples": {k: getattr(self.samples, k).tolist() for k in SAMPLE_FIELDS},
-            "extras": _jsonable(self.extras),
+            "extras": plain_data(self.extras),
         }
 
     def write_json(self, file: str | os.PathLike[str]) -> None:
@@ -290,13 +290,14 @@ def _param(p: dict[str, Any], name: str) -> Any:
     return _finite(p[name], key)
 
 
-def _jsonable(x: Any) -> Any:
+def plain_data(x: Any) -> Any:
+    """``x`` with numpy arrays/scalars replaced by lists/floats (for JSON and YAML)."""
     if isinstance(x, np.ndarray):
         return x.tolist()
     if isinstance(x, np.generic):
         return x.item()
     if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
+        return {k: plain_data(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
+        return [plain_data(v) for v in x]
     return x

@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dual_grasp.errors import ConfigError, PhysicsError, SolverError
-from dual_grasp.model import grasp, kinematics
-from dual_grasp.model.palms import palm_motion
+from dual_grasp.model import grasp
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import Scene
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
@@ -26,8 +25,8 @@ from dual_grasp.planning.constraints import (
     SIDES,
     FrictionCone,
     PathCoefficients,
-    arms,
     friction_cones,
+    joint_path,
     path_coefficients,
 )
 from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
@@ -252,16 +251,12 @@ def sample_plan(
     f_p, fpd, fpdd = x[:, 0, 1], x[:, 1, 1], x[:, 2, 1]
     motion = path.motion(s, sd, sdd, sddd)
     forces = grasp.contact_forces(scene, motion, f_p)
-    q, qd = {}, {}
-    for side, arm in arms(scene).items():
-        palm = palm_motion(scene, side, motion)
-        q0 = arm.ik_nearest(palm.T[0], scene.robot(side).home_q)
-        q[side] = kinematics.track_ik(arm, palm.T, q0, s, side)
-        qd[side] = np.stack([np.linalg.solve(arm.jacobian(qi), xi) for qi, xi in zip(q[side], palm.twist, strict=True)])
+    q, dq = joint_path(scene, path, s)
+    qd = dq * sd[:, None]  # q̇ = q'(s)·ṡ (eq 30b-c)
     samples = PlanSamples(
         t=t, s=s, sd=sd, sdd=sdd, sddd=sddd, f_p=f_p, fpd=fpd, fpdd=fpdd,
         r=motion.r, rd=motion.rd, rdd=motion.rdd, theta=motion.theta, omega=motion.omega, omegad=motion.omegad,
-        q_left=q["left"], q_right=q["right"], qd_left=qd["left"], qd_right=qd["right"],
+        q_left=q[:, :6], q_right=q[:, 6:], qd_left=qd[:, :6], qd_right=qd[:, 6:],
         f_left=forces.f_left, f_right=forces.f_right, t_left_N=forces.t_left_N, t_right_N=forces.t_right_N,
     )  # fmt: skip
     recheck = constraint_ratios(scene, model, samples, u)

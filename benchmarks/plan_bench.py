@@ -64,15 +64,17 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
     for _ in range(repeat):
         bound = convex_bound(prob.coeffs, prob.cones, prob.setup)
         bounds.append(bound.wall_time_s)
-        ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup)
-        builds.append(ocp.build_time_s)
         guess = warm_start(bound, prob.coeffs, prob.cones, prob.setup, WARM_SLOWDOWN)
+        ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup, s_nodes=guess.x[:, 0])
+        builds.append(ocp.build_time_s)
         uniform = ocp.solve(guess)
         candidates = solve_ocp(ocp, guess, REFINE_PASSES, quiet)
         solves.append(candidates[-1].wall_time_s)
     cold = None
+    cold_guess = cold_start(prob.setup)
+    cold_ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup, s_nodes=cold_guess.x[:, 0])
     for _ in range(repeat):
-        cold = solve_ocp(ocp, cold_start(prob.setup), REFINE_PASSES, quiet)[-1]
+        cold = solve_ocp(cold_ocp, cold_guess, REFINE_PASSES, quiet)[-1]
         colds.append(cold.wall_time_s)
     plan = verified_plan(prob, candidates, bound.t_lb, opts, builds[-1], quiet)
     row: dict[str, object] = {
@@ -80,7 +82,7 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
         "build": statistics.median(builds), "bound": statistics.median(bounds), "solve": statistics.median(solves),
         "cold": statistics.median(colds), "cold_iter": cold.iterations if cold else 0,
         "cold_obj": cold.objective if cold else float("nan"), "obj": plan.objective, "uniform_obj": uniform.objective,
-        "worst": max(plan.extras["recheck"].values()), "summary": summarize(plan),
+        "worst": max(plan.extras["recheck"].values()), "summary": summarize(plan), "rows": ocp.joints.mean(),
     }  # fmt: skip
     if plain:
         setup2 = dataclasses.replace(prob.setup, intervals=2 * prob.setup.intervals)
@@ -105,9 +107,11 @@ def main() -> None:
     print(machine())
     print(f"default intervals N = {DEFAULT_INTERVALS}; median of {args.repeat} runs; times in s; 'solve' = uniform"
           " grid + free-switching-time refinement; 'c/w' = cold/warm solve time; 'unif.' = objective before"
-          " refinement; 'worst' = worst constraint ratio on the 4 ms grid\n")
+          " refinement; 'worst' = worst constraint ratio on the 4 ms grid; 'jrows' = share of the joint-speed"
+          " rows the screening keeps\n")
     head = (f"{'motion':<6}{'mode':<9}{'iter':>5}{'build':>7}{'bound':>7}{'solve':>7}{'cold':>7}{'c/w':>6}"
-            f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}{'unif.':>9}")  # fmt: skip
+            f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}{'unif.':>9}"
+            f"{'jrows':>6}")  # fmt: skip
     if not args.no_plain:
         head += f"{'plain2N':>9}{'obj/pl':>8}{'pl s':>7}{'pl it':>6}{'pl worst':>9}"
     print(head)
@@ -118,7 +122,7 @@ def main() -> None:
             line = (f"{motion:<6}{mode:<9}{r['iter']:>5}{r['build']:7.2f}{r['bound']:7.2f}{r['solve']:7.2f}"
                     f"{r['cold']:7.2f}{r['cold'] / r['solve']:6.2f}{sm.t_e:7.3f}{sm.fp_0:6.1f}{sm.fp_max:6.1f}"
                     f"{sm.fp_med:6.1f}{sm.t_ratio:7.3f}{r['worst']:7.3f}{r['obj']:9.2f}"
-                    f"{r['uniform_obj']:9.2f}")  # fmt: skip
+                    f"{r['uniform_obj']:9.2f}{r['rows']:6.2f}")  # fmt: skip
             if "plain_obj" in r:
                 ratio = r["obj"] / r["plain_obj"]
                 line += f"{r['plain_obj']:9.2f}{ratio:8.4f}{r['plain_time']:7.1f}{r['plain_iter']:>6}"

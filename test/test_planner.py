@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import casadi as ca
@@ -16,7 +17,10 @@ from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import motion_path
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
+from dual_grasp.planning.bound import convex_bound, warm_start
+from dual_grasp.planning.ocp import ReducedOcp
 from dual_grasp.planning.plain import dh_fk_casadi
+from dual_grasp.planning.planner import WARM_SLOWDOWN, prepare, solve_ocp
 from dual_grasp.planning.trajectory import JerkProfile, uniform_grid
 
 N_SMALL = 24
@@ -169,3 +173,50 @@ def test_symbolic_dh_kinematics_of_the_plain_formulation_matches_pinocchio(scene
             Ts, Js = (np.asarray(v) for v in f(qi))
             np.testing.assert_allclose(Ts, arm.fk(qi), atol=1e-10)
             np.testing.assert_allclose(Js, arm.jacobian(qi), atol=1e-10)
+
+
+def _small_ocp(scene, mode: str, **setup_changes):
+    """A small ReducedOcp of MOTION and its warm start (the planner's own pipeline)."""
+    prob = prepare(scene, motion_path(MOTION), mode, PlanOptions(intervals=8))
+    setup = dataclasses.replace(prob.setup, **setup_changes)
+    bound = convex_bound(prob.coeffs, prob.cones, setup)
+    guess = warm_start(bound, prob.coeffs, prob.cones, setup, WARM_SLOWDOWN)
+    return prob, setup, guess
+
+
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
+    """The assembled per-interval Hessian equals central differences of CasADi's own ∇L."""
+    prob, setup, guess = _small_ocp(scene, mode)
+    ocp = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    rng = np.random.default_rng(1)
+    w0 = ocp.pack(guess) + 1e-3 * rng.standard_normal(ocp.pack(guess).size)
+    lam = rng.standard_normal(ocp._lbg.size)
+    grad_f, jac_g = ocp._solver.get_function("nlp_grad_f"), ocp._solver.get_function("nlp_jac_g")
+
+    def grad_lag(w: np.ndarray) -> np.ndarray:
+        return 0.7 * grad_f(w, [])[1].full().ravel() + jac_g(w, [])[1].full().T @ lam
+
+    eps = 1e-6
+    fd = np.column_stack([(grad_lag(w0 + eps * e) - grad_lag(w0 - eps * e)) / (2 * eps) for e in np.eye(w0.size)])
+    hess = ocp._solver.get_function("nlp_hess_l")(w0, [], 0.7, lam).full()
+    np.testing.assert_allclose(hess, np.triu(fd), atol=1e-6 * np.abs(fd).max())
+
+
+def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
+    """Screened rows change nothing at the optimum; rows the optimum needs are found and added."""
+    prob, setup, guess = _small_ocp(scene, "constant", qd_max=0.5 * scene.qd_max)  # joint-limited
+    full = ReducedOcp(prob.coeffs, prob.cones, setup)
+    screened = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    assert screened.joints.sum() < 0.6 * full.joints.sum()
+    a, b = full.solve(guess), screened.solve(guess)
+    assert a.success and b.success
+    assert b.objective == pytest.approx(a.objective, rel=1e-6)
+    assert screened.missing_joints(b) is None
+    # with no joint rows at all the optimum runs over the limits, and the check says where
+    bare = ReducedOcp(prob.coeffs, prob.cones, setup, joints=np.zeros_like(full.joints))
+    grown = bare.missing_joints(bare.solve(guess))
+    assert grown is not None and grown.any()
+    fixed = solve_ocp(bare, guess, 0, lambda _msg: None)[-1]
+    assert bare.missing_joints(fixed) is None, "after re-solving no joint row of any point is violated"
+    assert fixed.objective == pytest.approx(a.objective, rel=1e-4)

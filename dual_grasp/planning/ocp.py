@@ -17,6 +17,19 @@ State x = [σ, σ̇, σ̈] with σ = [s, f_p] (eqs 26-28), control u = σ⃛ (eq
 All no-slip conditions (29g) come from :mod:`dual_grasp.planning.constraints` through one
 B-spline interpolant of the coefficient table in s. Constraints are imposed at the nodes
 and at interior points of every interval, so the fine-grid re-check holds between nodes.
+
+Two choices make each IPOPT iteration cheap, again without changing the problem:
+
+* Joint-speed screening. Along the path ṡ is limited by min_i q̇_max,i/|q_i'(s)|; at each s
+  only the joint attaining that minimum can bind, the other eleven rows are implied by it.
+  Each check point carries only the joints that attain (within 5 %) the minimum somewhere in
+  an s-window around the point's place in the guess — 1-5 rows instead of 12, which is most
+  of the constraint Jacobian. A dropped row that the optimum violates is detected and the
+  problem re-solved with it (:meth:`ReducedOcp.missing_joints`).
+* An exact Hessian of the Lagrangian assembled from per-interval blocks. The Lagrangian is a
+  sum of terms in z_k = (h_k, x_k, u_k[, f_p]) only, so its Hessian is block-diagonal; one
+  SX function gives a block and is mapped over the horizon, which is several times cheaper
+  than CasADi's generic MX Hessian of the same graph.
 """
 
 from __future__ import annotations
@@ -24,6 +37,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -94,10 +108,28 @@ class OcpResult:
     raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g
 
 
+def _clamp(s: ca.SX) -> ca.SX:
+    """s limited to the table's [0, 1] (IPOPT may probe just outside)."""
+    return ca.fmin(ca.fmax(s, 0), 1)
+
+
 def _step(x: ca.SX, u: ca.SX, h: ca.SX, m: int) -> ca.SX:
     """Closed-form constant-jerk step of eq 30a for x = [σ; σ̇; σ̈] (3m,)."""
     p, v, a = x[0:m], x[m : 2 * m], x[2 * m : 3 * m]
     return ca.vertcat(p + v * h + a * h**2 / 2 + u * h**3 / 6, v + a * h + u * h**2 / 2, a + u * h)
+
+
+JOINT_MARGIN = 1.05  # a joint is kept where its ṡ limit is within 5 % of the tightest one
+
+
+def _interval_cost(h: Any, x: Any, u: Any, fp_c: Any, setup: OcpSetup) -> Any:
+    """Eq 29a over each interval: (1, N) for h (1, N), x (3m, N), u (m, N); fp_c the constant f_p."""
+    if setup.m == 2:
+        fp, fpd, fpdd, jf = x[1, :], x[3, :], x[5, :], u[1, :]
+        force = h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf  # ∫ f_p dt, exact
+    else:
+        force = h * fp_c
+    return h + setup.k1 * force + setup.k2 * h * ca.sum1(u**2)
 
 
 class ReducedOcp:
@@ -108,22 +140,36 @@ class ReducedOcp:
     the refinement drops those rows and bounds each h_k to ``step_band`` × its uniform value.
     Every row and column of the constraint Jacobian stays sparse (a shared t_e variable or a
     Σh row would be dense and multiply the cost of each derivative evaluation).
+
+    Check points are the N+1 nodes, then ``interior`` points per interval, interval by interval.
+    ``joints`` ((n_points, 12) bool) says which joint-speed rows each point carries; None
+    screens them from ``s_nodes`` ((N+1,) s at the nodes of the guess), or keeps all 12.
     """
 
-    def __init__(self, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> None:
+    def __init__(self, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup,
+                 s_nodes: np.ndarray | None = None, joints: np.ndarray | None = None) -> None:  # fmt: skip
         t0 = time.perf_counter()
         self.setup = setup
-        n, m = setup.intervals, setup.m
+        self.coeffs = coeffs
+        self.cones = cones
+        n, m, ni = setup.intervals, setup.m, setup.interior
         nx = 3 * m
-        table = coeffs.table()
-        self._interp = ca.interpolant("coef", "bspline", [coeffs.s], table.ravel(order="C"))
-        point = self._point_function(cones, table.shape[1])
+        self._interp = ca.interpolant("coef", "bspline", [coeffs.s], coeffs.table().ravel(order="C"))
+        point = self._point_function(cones, coeffs.table().shape[1])
+        self.n_points = (n + 1) + n * ni
+        if joints is None:
+            joints = np.ones((self.n_points, 12), bool) if s_nodes is None else self.screen_joints(s_nodes)
+        self.joints = joints
+        n_cones = len(cones)
+        keep = np.ones((point.size1_out(0), self.n_points), bool)  # rows × points, as g_pts below
+        keep[2 * n_cones : 2 * n_cones + 12] = joints.T
+        self._keep = keep.ravel(order="F")
 
         # One SX kernel per interval (exact step + interior points), mapped over the horizon in
         # an MX graph: CasADi then differentiates the kernels once instead of N unrolled copies,
         # which makes building ~10x faster at the same solve speed.
         xs, us, hs = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h")
-        inner = [_step(xs, us, hs * j / (setup.interior + 1), m) for j in range(1, setup.interior + 1)]
+        inner = [_step(xs, us, hs * j / (ni + 1), m) for j in range(1, ni + 1)]
         kernel = ca.Function("interval", [xs, us, hs], [_step(xs, us, hs, m), ca.horzcat(*inner)])
 
         self._ix = n
@@ -131,29 +177,24 @@ class ReducedOcp:
         n_w = self._iu + m * n + (1 if m == 1 else 0)
         w = ca.MX.sym("w", n_w)
         h = w[:n].T  # (1, N) interval durations
-        t_e = ca.sum2(h)
         x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
         u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
         x_next, x_inner = kernel.map(n)(x[:, :-1], u, h)
         pts = ca.horzcat(x, x_inner)
+        self._points = ca.Function("points", [w], [pts])
         fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, pts.shape[1])
         g_pts = point.map(pts.shape[1])(pts[0, :], pts[m, :], pts[2 * m, :], fp_row)
-
-        if m == 2:
-            fp, fpd, fpdd, jf = x[1, :-1], x[3, :-1], x[5, :-1], u[1, :]
-            fp_int = h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf
-            cost = t_e + setup.k1 * ca.sum2(fp_int)
-        else:
-            cost = t_e * (1 + setup.k1 * w[-1])
-        cost = cost + setup.k2 * ca.sum2(h * ca.sum1(u**2))
-        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts), (h[1:] - h[:-1]).T)
+        self._point_rows = ca.Function("point_rows", [w], [g_pts])
+        cost = ca.sum2(_interval_cost(h, x[:, :-1], u, w[-1], setup))
+        g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts)[np.flatnonzero(self._keep).tolist()],
+                       (h[1:] - h[:-1]).T)  # fmt: skip
         self._n_gap = nx * n
-        self._n_pts = pts.shape[1]
         self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
         self._lbw, self._ubw = self._variable_bounds()
         nlp = {"x": w, "f": cost, "g": g}
         base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": setup.max_iter,
-                "ipopt.tol": setup.tol, "ipopt.linear_solver": "mumps"}  # fmt: skip
+                "ipopt.tol": setup.tol, "ipopt.linear_solver": "mumps",
+                "hess_lag": self._hessian(point.size1_out(0), n_w, g.size1())}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
         # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
@@ -161,11 +202,140 @@ class ReducedOcp:
         self._refiner = ca.nlpsol("ocp_refine", "ipopt", nlp, {**base, **warm})
         self.build_time_s = time.perf_counter() - t0
 
+    # --- joint-speed screening ------------------------------------------------------------
+    def point_intervals(self) -> np.ndarray:
+        """(n_points,) the interval each check point belongs to (node N to the last one)."""
+        n, ni = self.setup.intervals, self.setup.interior
+        return np.r_[np.minimum(np.arange(n + 1), n - 1), np.repeat(np.arange(n), ni)]
+
+    def screen_joints(self, s_nodes: np.ndarray) -> np.ndarray:
+        """(n_points, 12) joints that can bind near each check point, for node values ``s_nodes`` (N+1,).
+
+        A point of interval k may end up anywhere in [s_{k-1}, s_{k+2}] of the guess; a joint is
+        kept if its ṡ limit q̇_max/|q'(s)| comes within ``JOINT_MARGIN`` of the tightest joint's
+        at some grid point of that window (or next to it).
+        """
+        c, n = self.coeffs, self.setup.intervals
+        ratio = np.abs(c.dq) / np.tile(self.setup.qd_max, 2)  # (M, 12) q̇/q̇_max per unit ṡ
+        near = ratio * JOINT_MARGIN >= ratio.max(axis=1, keepdims=True)
+        s_nodes = np.maximum.accumulate(np.clip(s_nodes, 0.0, 1.0))
+        k = np.arange(n)
+        lo = np.searchsorted(c.s, s_nodes[np.maximum(k - 1, 0)], side="right") - 2
+        hi = np.searchsorted(c.s, s_nodes[np.minimum(k + 2, n)], side="left") + 2
+        cum = np.vstack([np.zeros((1, 12), int), np.cumsum(near, axis=0)])
+        lo, hi = np.clip(lo, 0, c.s.size), np.clip(hi, 0, c.s.size)
+        per_interval = cum[np.maximum(hi, lo + 1)] - cum[lo] > 0  # (N, 12)
+        return per_interval[self.point_intervals()]
+
+    def with_joints(self, joints: np.ndarray) -> ReducedOcp:
+        """The same problem with the joint-speed rows ``joints`` ((n_points, 12) bool)."""
+        return ReducedOcp(self.coeffs, self.cones, self.setup, joints=joints)
+
+    def missing_joints(self, res: OcpResult, tol: float = 1e-6) -> np.ndarray | None:
+        """Screened-out joint rows the optimum ``res`` violates: the enlarged ``joints`` mask, or None."""
+        rows = np.asarray(self._point_rows(res.raw["x"]))  # (rows, n_points)
+        n_cones = (rows.shape[0] - 13) // 2
+        over = (np.abs(rows[2 * n_cones : 2 * n_cones + 12]).T > 1 + tol) & ~self.joints
+        if not over.any():
+            return None
+        # widen to the whole interval of each offending point, and to its neighbours
+        grown = self.joints.copy()
+        k = self.point_intervals()
+        for j in np.flatnonzero(over.any(axis=0)):
+            bad = np.unique(k[over[:, j]])
+            grown[np.isin(k, np.r_[bad - 1, bad, bad + 1]), j] = True
+        return grown
+
     # --- construction helpers -------------------------------------------------------------
+    def _hessian(self, rows: int, n_w: int, n_g: int) -> ca.Function:
+        """Exact Hessian of the Lagrangian (upper triangle) from per-interval blocks.
+
+        Every term of the Lagrangian — the cost, the gaps x_{k+1} − step(z_k) and the check
+        points of interval k — depends on z_k = (h_k, x_k, u_k[, f_p]) alone (the duration
+        ties are linear), and node N on (x_N[, f_p]); the blocks only share the constant f_p.
+        """
+        st = self.setup
+        n, m, ni = st.intervals, st.m, st.interior
+        nx = 3 * m
+        xs, us, hs, fps = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h"), ca.SX.sym("fp", 2 - m)
+        sigma, lam_gap, lam_pts = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx), ca.SX.sym("lam_pts", rows * (ni + 1))
+        fp_c = fps[0] if m == 1 else None
+
+        width = self.coeffs.table().shape[1]
+        s_ = ca.SX.sym("s")
+        c_ = self._interp(s_)
+        dc_ = ca.jacobian(c_, s_)
+        taylor3 = ca.Function("coef_taylor", [s_], [ca.horzcat(c_, dc_, ca.jacobian(dc_, s_))])
+
+        def taylor(p: ca.SX, s_bar: ca.SX, c3: ca.SX) -> ca.SX:
+            d = _clamp(p[0]) - s_bar
+            c = c3[:, 0] + c3[:, 1] * d + c3[:, 2] * d**2 / 2
+            return self._rows(c, p[m], p[2 * m], p[1] if m == 2 else fp_c)
+
+        def block_function(name: str, z: ca.SX, places: list[ca.SX], lag0: ca.SX, lam: ca.SX,
+                           args: list[ca.SX]) -> tuple[ca.Function, ca.Sparsity]:  # fmt: skip
+            """Upper-triangular Hessian of lag0 + Σ_j λ_j·rows(place_j) in z, as a nonzero vector.
+
+            The table is differentiated as its exact second-order Taylor model about a
+            placeholder s̄, which is then set to s: value, slope and curvature are the
+            spline's, and each point costs three spline evaluations instead of CasADi's
+            generic derivative calls of the interpolant (the dominant cost otherwise).
+            """
+            s_bar = ca.SX.sym("s_bar", len(places))
+            c3 = [ca.SX.sym(f"c{j}", width, 3) for j in range(len(places))]
+            lag = lag0 + sum(ca.dot(lam[:, j], taylor(p, s_bar[j], c3[j])) for j, p in enumerate(places))
+            hess = ca.triu(ca.hessian(lag, z)[0])
+            at = [_clamp(p[0]) for p in places]
+            hess = ca.substitute([hess], [s_bar, *c3], [ca.vertcat(*at), *(taylor3(a) for a in at)])[0]
+            return ca.Function(name, args, [ca.vertcat(*hess.nonzeros())]), hess.sparsity()
+
+        places = [xs] + [_step(xs, us, hs * j / (ni + 1), m) for j in range(1, ni + 1)]
+        lag = sigma * _interval_cost(hs, xs, us, fp_c, st) - ca.dot(lam_gap, _step(xs, us, hs, m))
+        z = ca.vertcat(hs, xs, us, fps)
+        block, blk = block_function("hess_interval", z, places, lag, ca.reshape(lam_pts, rows, ni + 1),
+                                    [z, sigma, lam_gap, lam_pts])  # fmt: skip
+        lam_end = ca.SX.sym("lam_end", rows)
+        z_end = ca.vertcat(xs, fps)
+        last, end = block_function("hess_node", z_end, [xs], ca.SX(0), lam_end, [z_end, lam_end])
+
+        # global indices of the block variables
+        idx_k = np.vstack([np.arange(n)[None], self._ix + nx * np.arange(n)[None] + np.arange(nx)[:, None],
+                           self._iu + m * np.arange(n)[None] + np.arange(m)[:, None]]
+                          + ([np.full((1, n), n_w - 1)] if m == 1 else []))  # fmt: skip
+        idx_end = np.r_[self._ix + nx * n + np.arange(nx), [n_w - 1] if m == 1 else []].astype(int)
+        r_k, c_k = blk.get_triplet()
+        r_e, c_e = end.get_triplet()
+        rows_g = np.r_[idx_k[r_k].ravel(order="F"), idx_end[r_e]]
+        cols_g = np.r_[idx_k[c_k].ravel(order="F"), idx_end[c_e]]
+        # CasADi nonzeros are column-major: number the distinct (row, col) pairs in that order
+        key = cols_g * n_w + rows_g
+        uniq, slot = np.unique(key, return_inverse=True)
+        sp = ca.Sparsity.triplet(n_w, n_w, (uniq % n_w).tolist(), (uniq // n_w).tolist())
+        gather = ca.DM(ca.Sparsity.triplet(uniq.size, key.size, slot.tolist(), list(range(key.size))), 1.0)
+        # the check-point multipliers, scattered back to (rows, points) with zeros where screened out
+        n_sel = int(self._keep.sum())
+        scatter = ca.DM(ca.Sparsity.triplet(self._keep.size, n_sel, np.flatnonzero(self._keep).tolist(),
+                                            list(range(n_sel))), 1.0)  # fmt: skip
+
+        w, lam_f, lam_g = ca.MX.sym("w", n_w), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+        x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
+        u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
+        fp = ca.repmat(w[-1], 1, n) if m == 1 else ca.MX(0, n)
+        lam_p = ca.reshape(ca.mtimes(scatter, lam_g[self._n_gap : self._n_gap + n_sel]), rows, self.n_points)
+        lam_k = ca.vertcat(lam_p[:, :n], ca.reshape(lam_p[:, n + 1 :], rows * ni, n))
+        vals = block.map(n)(ca.vertcat(w[:n].T, x[:, :-1], u, fp), lam_f,
+                            ca.reshape(lam_g[: self._n_gap], nx, n), lam_k)  # fmt: skip
+        vals_end = last(ca.vertcat(x[:, -1], w[-1] if m == 1 else ca.MX(0, 1)), lam_p[:, n])
+        hess = ca.MX(sp, ca.mtimes(gather, ca.vertcat(ca.vec(vals), vals_end)))
+        p = ca.MX.sym("p", 0)
+        return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess"])
+
     def _point_function(self, cones: list[FrictionCone], width: int) -> ca.Function:
-        """Constraint values at one point (s, ṡ, s̈, f_p): cones, pushes, joint speeds, f_p."""
-        s, sd, sdd, fp = (ca.SX.sym(n) for n in ("s", "sd", "sdd", "fp"))
-        c = self._interp(ca.fmin(ca.fmax(s, 0), 1))
+        """Constraint values at one point (s, ṡ, s̈, f_p): cones, pushes, joint speeds, f_p.
+
+        Also sets ``_rows``, the same rows for a given coefficient vector c (width,) instead of s.
+        """
+        c, s, sd, sdd, fp = ca.SX.sym("c", width), *(ca.SX.sym(n) for n in ("s", "sd", "sdd", "fp"))
         fb, fa, fc, ff, dq = c[0:8], c[8:16], c[16:24], c[24:32], c[32:44]
         ch = [fb[i] * sd**2 + fa[i] * sdd + fc[i] + ff[i] * fp for i in range(8)]
         scale = self.setup.fp_max
@@ -174,7 +344,8 @@ class ReducedOcp:
         qd_max = np.tile(self.setup.qd_max, 2)
         g += [dq[i] * sd / qd_max[i] for i in range(12)]
         g += [fp]
-        return ca.Function("point", [s, sd, sdd, fp], [ca.vertcat(*g)])
+        self._rows = ca.Function("rows", [c, sd, sdd, fp], [ca.vertcat(*g)])
+        return ca.Function("point", [s, sd, sdd, fp], [self._rows(self._interp(_clamp(s)), sd, sdd, fp)])
 
     def _constraint_bounds(self, cones: list[FrictionCone], per_point: int) -> tuple[np.ndarray, np.ndarray]:
         nc = len(cones)
@@ -182,8 +353,8 @@ class ReducedOcp:
         hi = np.r_[np.zeros(nc), np.full(nc, np.inf), np.ones(12), self.setup.fp_max]
         assert lo.size == per_point
         n_tie = self.setup.intervals - 1  # h_{k+1} - h_k = 0 on the uniform grid
-        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self._n_pts), np.zeros(n_tie)]
-        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self._n_pts), np.zeros(n_tie)]
+        lbg = np.r_[np.zeros(self._n_gap), np.tile(lo, self.n_points)[self._keep], np.zeros(n_tie)]
+        ubg = np.r_[np.zeros(self._n_gap), np.tile(hi, self.n_points)[self._keep], np.zeros(n_tie)]
         return lbg, ubg
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -166,9 +166,10 @@ def plan_grasp(
     say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {coeffs.s.size} points ready")
     bound = convex_bound(coeffs, cones, setup)
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
-    ocp = ReducedOcp(coeffs, cones, setup)
-    say(f"OCP built in {ocp.build_time_s:.2f} s; solving with IPOPT ...")
     guess = warm_start(bound, coeffs, cones, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
+    ocp = ReducedOcp(coeffs, cones, setup, s_nodes=guess.x[:, 0])
+    say(f"OCP built in {ocp.build_time_s:.2f} s ({int(ocp.joints.sum())} of {ocp.joints.size} joint-speed rows "
+        "can bind); solving with IPOPT ...")
     candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine else 0, say)
     res = candidates[0]
     if not res.success:
@@ -188,19 +189,37 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
     """Uniform-grid solve, then up to ``passes`` free-switching-time refinements.
 
     Each pass starts from the previous optimum, which is feasible for it, and is kept only if
-    it lowers the objective. Returns the candidates in the order found (the last is the best);
-    every one carries the iterations and wall time of all passes run.
+    it lowers the objective. If the best optimum violates a joint-speed row the screening left
+    out, the rows are added and the whole sequence re-solved. Returns the candidates in the
+    order found (the last is the best); every one carries the iterations and wall time of all
+    passes run, rebuilds included.
     """
+    runs: list[OcpResult] = []
+    extra = 0.0  # rebuild time
+    while True:
+        found = _refined(ocp, guess, passes, runs, say)
+        grown = ocp.missing_joints(found[-1]) if found[-1].success else None
+        if grown is None:
+            break
+        say(f"the optimum needs {int(grown.sum() - ocp.joints.sum())} screened-out joint-speed rows; re-solving")
+        t0 = time.perf_counter()
+        ocp = ocp.with_joints(grown)
+        extra += time.perf_counter() - t0
+    its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs) + extra
+    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
+
+
+def _refined(ocp: ReducedOcp, guess: OcpGuess, passes: int, runs: list[OcpResult], say: Progress) -> list[OcpResult]:
     uniform = ocp.solve(guess, say)
-    found, runs = [uniform], [uniform]
-    while uniform.success and len(runs) <= passes:
+    found = [uniform]
+    runs.append(uniform)
+    for _ in range(passes if uniform.success else 0):
         nxt = ocp.refine(found[-1], uniform, say)
         runs.append(nxt)
         if not (nxt.success and nxt.objective < found[-1].objective - 1e-9):
             break
         found.append(nxt)
-    its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs)
-    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
+    return found
 
 
 def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts: PlanOptions,

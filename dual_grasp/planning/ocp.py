@@ -105,7 +105,7 @@ class OcpResult:
     success: bool
     iterations: int
     wall_time_s: float
-    raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g
+    raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g; the rows kept
 
 
 def _clamp(s: ca.SX) -> ca.SX:
@@ -408,11 +408,24 @@ class ReducedOcp:
         ubw[:n] = np.minimum(st.step_band[1] * h_start, st.stretch_cap[1] * h_uni)
         lbg, ubg = self._lbg.copy(), self._ubg.copy()
         lbg[-(n - 1) :], ubg[-(n - 1) :] = -np.inf, np.inf  # untie the durations
-        duals = dict(start.raw)
-        duals["lam_g"] = duals["lam_g"].copy()
+        duals = {"lam_x": start.raw["lam_x"], "lam_g": self._row_duals(start.raw)}
         duals["lam_g"][-(n - 1) :] = 0.0  # the untied rows no longer act
         sol, wall = self._run(self._refiner, start.raw["x"], lbw, ubw, lbg, ubg, duals)
         return self._result(sol, self._refiner.stats(), wall, "free switching times", progress)
+
+    def _row_duals(self, raw: dict[str, np.ndarray]) -> np.ndarray:
+        """Constraint multipliers of a result laid out for this problem's rows (added rows get 0).
+
+        A result of the same problem with fewer joint-speed rows (before :meth:`with_joints`)
+        keeps its multipliers on the rows both have.
+        """
+        lam, keep = raw["lam_g"], raw["keep"]
+        if np.array_equal(keep, self._keep):
+            return lam.copy()
+        points = np.zeros(self._keep.size)
+        points[keep] = lam[self._n_gap : self._n_gap + int(keep.sum())]
+        n_tie = self.setup.intervals - 1
+        return np.r_[lam[: self._n_gap], points[self._keep], lam[lam.size - n_tie :]]
 
     def _run(self, solver: ca.Function, x0: np.ndarray, lbw: np.ndarray, ubw: np.ndarray, lbg: np.ndarray,
              ubg: np.ndarray, duals: dict[str, np.ndarray] | None = None) -> tuple[dict, float]:  # fmt: skip
@@ -447,5 +460,5 @@ class ReducedOcp:
             success=bool(stats["success"]),
             iterations=int(stats["iter_count"]),
             wall_time_s=wall,
-            raw={k: np.asarray(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")},
+            raw={**{k: np.asarray(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}, "keep": self._keep},
         )

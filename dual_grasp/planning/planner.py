@@ -189,37 +189,36 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
     """Uniform-grid solve, then up to ``passes`` free-switching-time refinements.
 
     Each pass starts from the previous optimum, which is feasible for it, and is kept only if
-    it lowers the objective. If the best optimum violates a joint-speed row the screening left
-    out, the rows are added and the whole sequence re-solved. Returns the candidates in the
-    order found (the last is the best); every one carries the iterations and wall time of all
-    passes run, rebuilds included.
+    it lowers the objective. A stage whose optimum violates a joint-speed row the screening left
+    out is re-run with those rows added, before anything builds on it. Returns the candidates in
+    the order found (the last is the best); every one carries the iterations and wall time of
+    all stages run, rebuilds included.
     """
     runs: list[OcpResult] = []
-    extra = 0.0  # rebuild time
-    while True:
-        found = _refined(ocp, guess, passes, runs, say)
-        grown = ocp.missing_joints(found[-1]) if found[-1].success else None
-        if grown is None:
-            break
-        say(f"the optimum needs {int(grown.sum() - ocp.joints.sum())} screened-out joint-speed rows; re-solving")
-        t0 = time.perf_counter()
-        ocp = ocp.with_joints(grown)
-        extra += time.perf_counter() - t0
-    its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs) + extra
-    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
+    rebuild = 0.0
 
+    def screened(stage: Callable[[ReducedOcp], OcpResult]) -> OcpResult:
+        nonlocal ocp, rebuild
+        while True:
+            res = stage(ocp)
+            runs.append(res)
+            grown = ocp.missing_joints(res) if res.success else None
+            if grown is None:
+                return res
+            say(f"the optimum needs {int(grown.sum() - ocp.joints.sum())} screened-out joint-speed rows; re-solving")
+            t0 = time.perf_counter()
+            ocp = ocp.with_joints(grown)
+            rebuild += time.perf_counter() - t0
 
-def _refined(ocp: ReducedOcp, guess: OcpGuess, passes: int, runs: list[OcpResult], say: Progress) -> list[OcpResult]:
-    uniform = ocp.solve(guess, say)
+    uniform = screened(lambda o: o.solve(guess, say))
     found = [uniform]
-    runs.append(uniform)
     for _ in range(passes if uniform.success else 0):
-        nxt = ocp.refine(found[-1], uniform, say)
-        runs.append(nxt)
+        nxt = screened(lambda o: o.refine(found[-1], uniform, say))
         if not (nxt.success and nxt.objective < found[-1].objective - 1e-9):
             break
         found.append(nxt)
-    return found
+    its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs) + rebuild
+    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
 
 
 def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts: PlanOptions,

@@ -253,58 +253,61 @@ class ReducedOcp:
         Every term of the Lagrangian — the cost, the gaps x_{k+1} − step(z_k) and the check
         points of interval k — depends on z_k = (h_k, x_k, u_k[, f_p]) alone (the duration
         ties are linear), and node N on (x_N[, f_p]); the blocks only share the constant f_p.
+        Each check point enters through its place p = (s, ṡ, s̈, f_p)(z_k), a polynomial, so by
+        the chain rule a block is Σ_j [J_jᵀ H_j J_j + Σ_i g_ji ∇²p_ji] + cost and gap terms, with
+        the 4×4 point Hessians H_j and gradients g_j of λ_j·rows(p) mapped over all points.
         """
         st = self.setup
         n, m, ni = st.intervals, st.m, st.interior
-        nx = 3 * m
-        xs, us, hs, fps = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h"), ca.SX.sym("fp", 2 - m)
-        sigma, lam_gap, lam_pts = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx), ca.SX.sym("lam_pts", rows * (ni + 1))
-        fp_c = fps[0] if m == 1 else None
+        nx, width = 3 * m, self.coeffs.table().shape[1]
 
-        width = self.coeffs.table().shape[1]
+        # Point level: ∇² and ∇ of λ·rows(p) at p = (s, ṡ, s̈, f_p). The table enters as its
+        # second-order Taylor model in δ = s − s_0 about the point's own s_0, then δ = 0: the
+        # spline's value, slope and curvature, without differentiating the interpolant.
+        q, lam_r, c3 = ca.SX.sym("q", 4), ca.SX.sym("lam", rows), ca.SX.sym("c3", width, 3)
+        coef = c3[:, 0] + c3[:, 1] * q[0] + c3[:, 2] * q[0] ** 2 / 2
+        h_q, g_q = ca.hessian(ca.dot(lam_r, self._rows(coef, q[1], q[2], q[3])), q)
+        p4 = ca.SX.sym("p", 4)
         s_ = ca.SX.sym("s")
-        c_ = self._interp(s_)
-        dc_ = ca.jacobian(c_, s_)
-        taylor3 = ca.Function("coef_taylor", [s_], [ca.horzcat(c_, dc_, ca.jacobian(dc_, s_))])
+        dc = ca.jacobian(self._interp(s_), s_)
+        taylor = ca.Function("coef_taylor", [s_], [ca.horzcat(self._interp(s_), dc, ca.jacobian(dc, s_))])
+        h_q, g_q = ca.substitute([h_q, g_q], [q, c3], [ca.vertcat(0, p4[1:]), taylor(_clamp(p4[0]))])
+        inside = ca.diag(ca.vertcat(ca.logic_and(p4[0] > 0, p4[0] < 1), 1, 1, 1))  # the clamp's slope
+        point_hess = ca.Function("point_hess", [p4, lam_r], [ca.vec(inside @ h_q @ inside), inside @ g_q])
 
-        def taylor(p: ca.SX, s_bar: ca.SX, c3: ca.SX) -> ca.SX:
-            d = _clamp(p[0]) - s_bar
-            c = c3[:, 0] + c3[:, 1] * d + c3[:, 2] * d**2 / 2
-            return self._rows(c, p[m], p[2 * m], p[1] if m == 2 else fp_c)
+        # Interval level: chain rule through the exact steps to the places of the check points.
+        xs, us, hs, fps = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h"), ca.SX.sym("fp", 2 - m)
+        sigma, lam_gap = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx)
+        h_in, g_in = ca.SX.sym("h_pts", 16 * (ni + 1)), ca.SX.sym("g_pts", 4 * (ni + 1))
 
-        def block_function(name: str, z: ca.SX, places: list[ca.SX], lag0: ca.SX, lam: ca.SX,
-                           args: list[ca.SX]) -> tuple[ca.Function, ca.Sparsity]:  # fmt: skip
-            """Upper-triangular Hessian of lag0 + Σ_j λ_j·rows(place_j) in z, as a nonzero vector.
+        def place(x: ca.SX) -> ca.SX:
+            return ca.vertcat(x[0], x[m], x[2 * m], x[1] if m == 2 else fps[0])
 
-            The table is differentiated as its exact second-order Taylor model about a
-            placeholder s̄, which is then set to s: value, slope and curvature are the
-            spline's, and each point costs three spline evaluations instead of CasADi's
-            generic derivative calls of the interpolant (the dominant cost otherwise).
-            """
-            s_bar = ca.SX.sym("s_bar", len(places))
-            c3 = [ca.SX.sym(f"c{j}", width, 3) for j in range(len(places))]
-            lag = lag0 + sum(ca.dot(lam[:, j], taylor(p, s_bar[j], c3[j])) for j, p in enumerate(places))
-            hess = ca.triu(ca.hessian(lag, z)[0])
-            at = [_clamp(p[0]) for p in places]
-            hess = ca.substitute([hess], [s_bar, *c3], [ca.vertcat(*at), *(taylor3(a) for a in at)])[0]
-            return ca.Function(name, args, [ca.vertcat(*hess.nonzeros())]), hess.sparsity()
+        def chain(z: ca.SX, places: list[ca.SX], h_pts: ca.SX, g_pts: ca.SX) -> ca.SX:
+            out = ca.SX(z.numel(), z.numel())
+            for j, pj in enumerate(places):
+                jac = ca.jacobian(pj, z)
+                out += ca.mtimes([jac.T, ca.reshape(h_pts[16 * j : 16 * j + 16], 4, 4), jac])
+                out += ca.hessian(ca.dot(g_pts[4 * j : 4 * j + 4], pj), z)[0]
+            return out
 
-        places = [xs] + [_step(xs, us, hs * j / (ni + 1), m) for j in range(1, ni + 1)]
-        lag = sigma * _interval_cost(hs, xs, us, fp_c, st) - ca.dot(lam_gap, _step(xs, us, hs, m))
         z = ca.vertcat(hs, xs, us, fps)
-        block, blk = block_function("hess_interval", z, places, lag, ca.reshape(lam_pts, rows, ni + 1),
-                                    [z, sigma, lam_gap, lam_pts])  # fmt: skip
-        lam_end = ca.SX.sym("lam_end", rows)
+        places = [place(xs)] + [place(_step(xs, us, hs * j / (ni + 1), m)) for j in range(1, ni + 1)]
+        own = sigma * _interval_cost(hs, xs, us, fps[0] if m == 1 else None, st) - ca.dot(lam_gap, _step(xs, us, hs, m))
+        blk = ca.triu(ca.hessian(own, z)[0] + chain(z, places, h_in, g_in))
+        block = ca.Function("hess_interval", [z, sigma, lam_gap, h_in, g_in], [ca.vertcat(*blk.nonzeros())])
         z_end = ca.vertcat(xs, fps)
-        last, end = block_function("hess_node", z_end, [xs], ca.SX(0), lam_end, [z_end, lam_end])
+        h_end, g_end = ca.SX.sym("h_end", 16), ca.SX.sym("g_end", 4)
+        end = ca.triu(chain(z_end, [place(xs)], h_end, g_end))
+        last = ca.Function("hess_node", [z_end, h_end, g_end], [ca.vertcat(*end.nonzeros())])
 
         # global indices of the block variables
         idx_k = np.vstack([np.arange(n)[None], self._ix + nx * np.arange(n)[None] + np.arange(nx)[:, None],
                            self._iu + m * np.arange(n)[None] + np.arange(m)[:, None]]
                           + ([np.full((1, n), n_w - 1)] if m == 1 else []))  # fmt: skip
         idx_end = np.r_[self._ix + nx * n + np.arange(nx), [n_w - 1] if m == 1 else []].astype(int)
-        r_k, c_k = blk.get_triplet()
-        r_e, c_e = end.get_triplet()
+        r_k, c_k = blk.sparsity().get_triplet()
+        r_e, c_e = end.sparsity().get_triplet()
         rows_g = np.r_[idx_k[r_k].ravel(order="F"), idx_end[r_e]]
         cols_g = np.r_[idx_k[c_k].ravel(order="F"), idx_end[c_e]]
         # CasADi nonzeros are column-major: number the distinct (row, col) pairs in that order
@@ -320,12 +323,19 @@ class ReducedOcp:
         w, lam_f, lam_g = ca.MX.sym("w", n_w), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
         x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
         u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
-        fp = ca.repmat(w[-1], 1, n) if m == 1 else ca.MX(0, n)
+        pts = self._points(w)
+        fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, self.n_points)
         lam_p = ca.reshape(ca.mtimes(scatter, lam_g[self._n_gap : self._n_gap + n_sel]), rows, self.n_points)
-        lam_k = ca.vertcat(lam_p[:, :n], ca.reshape(lam_p[:, n + 1 :], rows * ni, n))
-        vals = block.map(n)(ca.vertcat(w[:n].T, x[:, :-1], u, fp), lam_f,
-                            ca.reshape(lam_g[: self._n_gap], nx, n), lam_k)  # fmt: skip
-        vals_end = last(ca.vertcat(x[:, -1], w[-1] if m == 1 else ca.MX(0, 1)), lam_p[:, n])
+        h_all, g_all = point_hess.map(self.n_points)(ca.vertcat(pts[0, :], pts[m, :], pts[2 * m, :], fp_row), lam_p)
+
+        def per_interval(v: ca.MX, size: int) -> ca.MX:
+            """(size·(ni+1), N): node k's column, then the interior points of interval k."""
+            return ca.vertcat(v[:, :n], ca.reshape(v[:, n + 1 :], size * ni, n))
+
+        fp = ca.repmat(w[-1], 1, n) if m == 1 else ca.MX(0, n)
+        vals = block.map(n)(ca.vertcat(w[:n].T, x[:, :-1], u, fp), lam_f, ca.reshape(lam_g[: self._n_gap], nx, n),
+                            per_interval(h_all, 16), per_interval(g_all, 4))  # fmt: skip
+        vals_end = last(ca.vertcat(x[:, -1], w[-1] if m == 1 else ca.MX(0, 1)), h_all[:, n], g_all[:, n])
         hess = ca.MX(sp, ca.mtimes(gather, ca.vertcat(ca.vec(vals), vals_end)))
         p = ca.MX.sym("p", 0)
         return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess"])

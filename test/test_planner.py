@@ -203,6 +203,20 @@ def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
     np.testing.assert_allclose(hess, np.triu(fd), atol=1e-6 * np.abs(fd).max())
 
 
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode):
+    """The assembled (g, ∂g/∂w) equals CasADi's automatic Jacobian of the same constraint function."""
+    prob, setup, guess = _small_ocp(scene, mode)
+    ocp = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    w0 = ocp.pack(guess) + 1e-3 * np.random.default_rng(2).standard_normal(ocp.pack(guess).size)
+    g_fun = ocp._solver.get_function("nlp_g")
+    w = ca.MX.sym("w", w0.size)
+    reference = ca.Function("ref", [w], [ca.jacobian(g_fun(w, []), w)])(w0).full()
+    g, jac = ocp._solver.get_function("nlp_jac_g")(w0, [])
+    np.testing.assert_array_equal(g.full(), g_fun(w0, []).full())
+    np.testing.assert_allclose(jac.full(), reference, atol=1e-12 * np.abs(reference).max())
+
+
 def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     """Screened rows change nothing at the optimum; rows the optimum needs are found and added."""
     prob, setup, guess = _small_ocp(scene, "constant", qd_max=0.5 * scene.qd_max)  # joint-limited

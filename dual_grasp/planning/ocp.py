@@ -34,6 +34,7 @@ Two choices make each IPOPT iteration cheap, again without changing the problem:
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -181,20 +182,27 @@ class ReducedOcp:
         u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
         x_next, x_inner = kernel.map(n)(x[:, :-1], u, h)
         pts = ca.horzcat(x, x_inner)
-        self._points = ca.Function("points", [w], [pts])
         fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, pts.shape[1])
-        g_pts = point.map(pts.shape[1])(pts[0, :], pts[m, :], pts[2 * m, :], fp_row)
+        places = ca.vertcat(pts[0, :], pts[m, :], pts[2 * m, :], fp_row)  # (4, n_points): s, ṡ, s̈, f_p
+        self._places = ca.Function("places", [w], [places])
+        g_pts = point.map(pts.shape[1])(places[0, :], places[1, :], places[2, :], places[3, :])
         self._point_rows = ca.Function("point_rows", [w], [g_pts])
         cost = ca.sum2(_interval_cost(h, x[:, :-1], u, w[-1], setup))
         g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts)[np.flatnonzero(self._keep).tolist()],
                        (h[1:] - h[:-1]).T)  # fmt: skip
         self._n_gap = nx * n
+        # w-index of z_k = (h_k, x_k, u_k[, f_p]) per interval (nz, N), and of (x_N[, f_p])
+        fp_idx = [np.full((1, n), n_w - 1)] if m == 1 else []
+        self._z_index = np.vstack([np.arange(n)[None], self._ix + nx * np.arange(n)[None] + np.arange(nx)[:, None],
+                                   self._iu + m * np.arange(n)[None] + np.arange(m)[:, None], *fp_idx])  # fmt: skip
+        self._end_index = np.r_[self._ix + nx * n + np.arange(nx), [n_w - 1] if m == 1 else []].astype(int)
         self._lbg, self._ubg = self._constraint_bounds(cones, point.size1_out(0))
         self._lbw, self._ubw = self._variable_bounds()
         nlp = {"x": w, "f": cost, "g": g}
         base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": setup.max_iter,
                 "ipopt.tol": setup.tol, "ipopt.linear_solver": "mumps",
-                "hess_lag": self._hessian(point.size1_out(0), n_w, g.size1())}  # fmt: skip
+                "hess_lag": self._hessian(point.size1_out(0), n_w, g.size1()),
+                "jac_g": self._jacobian(point.size1_out(0), w, g)}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
         # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
@@ -247,41 +255,128 @@ class ReducedOcp:
         return grown
 
     # --- construction helpers -------------------------------------------------------------
+    def _table_taylor(self, order: int) -> ca.Function:
+        """s → (44, order+1): the coefficient table and its first ``order`` derivatives in s."""
+        s = ca.SX.sym("s")
+        cols = [self._interp(s)]
+        for _ in range(order):
+            cols.append(ca.jacobian(cols[-1], s))
+        return ca.Function(f"coef_taylor{order}", [s], [ca.horzcat(*cols)])
+
+    def _point_derivatives(self, rows: int, order: int) -> tuple[ca.Function, ca.Sparsity]:
+        """Derivatives of the point rows in p = (s, ṡ, s̈, f_p), without differentiating the interpolant.
+
+        The table enters as its Taylor model of the given order in δ = s − s_0 about the point's
+        own s_0, then δ = 0: the spline's exact value, slope (and curvature). Returns, for
+        order 1, p → nonzeros of ∂rows/∂p (rows × 4, with its sparsity); for order 2,
+        (p, λ) → [vec ∇²(λ·rows) (16), ∇(λ·rows) (4)].
+        """
+        width = self.coeffs.table().shape[1]
+        q, c, p4 = ca.SX.sym("q", 4), ca.SX.sym("c", width, order + 1), ca.SX.sym("p", 4)
+        coef = sum(c[:, i] * q[0] ** i / math.factorial(i) for i in range(order + 1))
+        rows_q = self._rows(coef, q[1], q[2], q[3])
+        at = ca.vertcat(0, p4[1:], ca.vec(self._table_taylor(order)(_clamp(p4[0]))))
+        inside = ca.diag(ca.vertcat(ca.logic_and(p4[0] > 0, p4[0] < 1), 1, 1, 1))  # the clamp's slope
+        sym = ca.vertcat(q, ca.vec(c))
+        if order == 1:
+            jac = ca.substitute(ca.jacobian(rows_q, q), sym, at) @ inside
+            return ca.Function("point_jac", [p4], [ca.vertcat(*jac.nonzeros())]), jac.sparsity()
+        lam = ca.SX.sym("lam", rows)
+        hess, grad = (ca.substitute(e, sym, at) for e in ca.hessian(ca.dot(lam, rows_q), q))
+        out = [ca.vec(inside @ hess @ inside), inside @ grad]
+        return ca.Function("point_hess", [p4, lam], out), ca.Sparsity.dense(4, 4)
+
+    def _block_symbols(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, list[ca.SX]]:
+        """x_k, u_k, h_k, [f_p], z_k and the places (s, ṡ, s̈, f_p) of interval k's check points."""
+        m, ni = self.setup.m, self.setup.interior
+        xs, us, hs, fps = ca.SX.sym("x", 3 * m), ca.SX.sym("u", m), ca.SX.sym("h"), ca.SX.sym("fp", 2 - m)
+        states = [xs] + [_step(xs, us, hs * j / (ni + 1), m) for j in range(1, ni + 1)]
+        places = [ca.vertcat(x[0], x[m], x[2 * m], x[1] if m == 2 else fps[0]) for x in states]
+        return xs, us, hs, fps, ca.vertcat(hs, xs, us, fps), places
+
+    def _block_inputs(self, w: ca.MX) -> ca.MX:
+        """(nz, N) the z_k of every interval, from the decision vector."""
+        n, m = self.setup.intervals, self.setup.m
+        fp = ca.repmat(w[-1], 1, n) if m == 1 else ca.MX(0, n)
+        x = ca.reshape(w[self._ix : self._iu], 3 * m, n + 1)
+        return ca.vertcat(w[:n].T, x[:, :-1], ca.reshape(w[self._iu : self._iu + m * n], m, n), fp)
+
+    def _per_interval(self, v: ca.MX) -> ca.MX:
+        """Point columns (size, n_points) → (size·(ni+1), N): node k, then interval k's interior points."""
+        n, ni = self.setup.intervals, self.setup.interior
+        return ca.vertcat(v[:, :n], ca.reshape(v[:, n + 1 :], v.shape[0] * ni, n))
+
+    def _jacobian(self, rows: int, w: ca.MX, g: ca.MX) -> ca.Function:
+        """(g, ∂g/∂w) from point Jacobians in p = (s, ṡ, s̈, f_p) and the chain rule per interval.
+
+        Gap rows x_{k+1} − step(z_k) get +I and −∂step/∂z_k, the check-point rows of interval k
+        J_p·∂p/∂z_k (node k: a selection of x_k), the duration ties ±1.
+        """
+        n, m, ni = self.setup.intervals, self.setup.m, self.setup.interior
+        nx, n_w, n_g = 3 * m, w.numel(), g.numel()
+        point_jac, sp_p = self._point_derivatives(rows, 1)
+        nnz_p = sp_p.nnz()
+        xs, us, hs, _, z, places = self._block_symbols()
+        j_in = ca.SX.sym("j_pts", nnz_p * (ni + 1))
+        parts = [-ca.jacobian(_step(xs, us, hs, m), z)]
+        parts += [ca.mtimes(ca.SX(sp_p, j_in[nnz_p * j : nnz_p * (j + 1)]), ca.jacobian(p, z))
+                  for j, p in enumerate(places)]  # fmt: skip
+        block = ca.Function("jac_interval", [z, j_in], [ca.vertcat(*(e for b in parts for e in b.nonzeros()))])
+
+        # (row, col) of each value of [+I of the gaps, blocks (interval-major), last node, ties]
+        sel = np.full(self._keep.size, -1)
+        sel[self._keep] = self._n_gap + np.arange(int(self._keep.sum()))
+        pt_row = sel.reshape(self.n_points, rows)  # g row of (point, row); −1 where screened out
+        k = np.arange(n)
+        rr = [(nx * k[None] + np.arange(nx)[:, None]).ravel(order="F")]
+        cc = [(self._ix + nx * (k[None] + 1) + np.arange(nx)[:, None]).ravel(order="F")]
+        blk_r, blk_c = [], []
+        for j, b in enumerate(parts):
+            r_b, c_b = (np.array(v) for v in b.sparsity().get_triplet())
+            if j == 0:
+                blk_r.append(nx * k[None] + r_b[:, None])
+            else:  # place j − 1: the node (point k), then interior point k·ni + j − 2
+                points = k if j == 1 else n + 1 + ni * k + (j - 2)
+                blk_r.append(pt_row[points[None], r_b[:, None]])
+            blk_c.append(self._z_index[c_b])
+        rr.append(np.vstack(blk_r).ravel(order="F"))
+        cc.append(np.vstack(blk_c).ravel(order="F"))
+        r_p, c_p = (np.array(v) for v in sp_p.get_triplet())
+        end_col = np.array([0, m, 2 * m, 1 if m == 2 else nx])  # place of x_N [, f_p] in _end_index
+        rr.append(pt_row[n, r_p])
+        cc.append(self._end_index[end_col[c_p]])
+        tie = self._n_gap + int(self._keep.sum()) + np.arange(n - 1)
+        rr += [tie, tie]
+        cc += [np.arange(1, n), np.arange(n - 1)]
+        rr, cc = np.concatenate(rr), np.concatenate(cc)
+
+        j_all = point_jac.map(self.n_points)(self._places(w))
+        vals = ca.vertcat(ca.DM.ones(nx * n), ca.vec(block.map(n)(self._block_inputs(w), self._per_interval(j_all))),
+                          j_all[:, n], ca.DM.ones(n - 1), -ca.DM.ones(n - 1))  # fmt: skip
+        kept = np.flatnonzero(rr >= 0)  # values of screened-out rows are dropped
+        kept = kept[np.argsort(cc[kept] * n_g + rr[kept])]  # CasADi nonzeros are column-major
+        sp = ca.Sparsity.triplet(n_g, n_w, rr[kept].tolist(), cc[kept].tolist())
+        assert sp.nnz() == kept.size, "each Jacobian entry comes from one term"
+        jac = ca.MX(sp, vals[kept.tolist()])
+        return ca.Function("nlp_jac_g", [w, ca.MX.sym("p", 0)], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+
     def _hessian(self, rows: int, n_w: int, n_g: int) -> ca.Function:
         """Exact Hessian of the Lagrangian (upper triangle) from per-interval blocks.
 
         Every term of the Lagrangian — the cost, the gaps x_{k+1} − step(z_k) and the check
         points of interval k — depends on z_k = (h_k, x_k, u_k[, f_p]) alone (the duration
         ties are linear), and node N on (x_N[, f_p]); the blocks only share the constant f_p.
-        Each check point enters through its place p = (s, ṡ, s̈, f_p)(z_k), a polynomial, so by
-        the chain rule a block is Σ_j [J_jᵀ H_j J_j + Σ_i g_ji ∇²p_ji] + cost and gap terms, with
-        the 4×4 point Hessians H_j and gradients g_j of λ_j·rows(p) mapped over all points.
+        A check point sees z_k only through its place p(z_k), a polynomial, so by the chain
+        rule a block is Σ_j [J_jᵀ H_j J_j + Σ_i g_ji ∇²p_ji] plus cost and gap terms, with the
+        4×4 point Hessians H_j and gradients g_j of λ_j·rows(p) mapped over all points.
         """
         st = self.setup
         n, m, ni = st.intervals, st.m, st.interior
-        nx, width = 3 * m, self.coeffs.table().shape[1]
-
-        # Point level: ∇² and ∇ of λ·rows(p) at p = (s, ṡ, s̈, f_p). The table enters as its
-        # second-order Taylor model in δ = s − s_0 about the point's own s_0, then δ = 0: the
-        # spline's value, slope and curvature, without differentiating the interpolant.
-        q, lam_r, c3 = ca.SX.sym("q", 4), ca.SX.sym("lam", rows), ca.SX.sym("c3", width, 3)
-        coef = c3[:, 0] + c3[:, 1] * q[0] + c3[:, 2] * q[0] ** 2 / 2
-        h_q, g_q = ca.hessian(ca.dot(lam_r, self._rows(coef, q[1], q[2], q[3])), q)
-        p4 = ca.SX.sym("p", 4)
-        s_ = ca.SX.sym("s")
-        dc = ca.jacobian(self._interp(s_), s_)
-        taylor = ca.Function("coef_taylor", [s_], [ca.horzcat(self._interp(s_), dc, ca.jacobian(dc, s_))])
-        h_q, g_q = ca.substitute([h_q, g_q], [q, c3], [ca.vertcat(0, p4[1:]), taylor(_clamp(p4[0]))])
-        inside = ca.diag(ca.vertcat(ca.logic_and(p4[0] > 0, p4[0] < 1), 1, 1, 1))  # the clamp's slope
-        point_hess = ca.Function("point_hess", [p4, lam_r], [ca.vec(inside @ h_q @ inside), inside @ g_q])
-
-        # Interval level: chain rule through the exact steps to the places of the check points.
-        xs, us, hs, fps = ca.SX.sym("x", nx), ca.SX.sym("u", m), ca.SX.sym("h"), ca.SX.sym("fp", 2 - m)
+        nx = 3 * m
+        point_hess, _ = self._point_derivatives(rows, 2)
+        xs, us, hs, fps, z, places = self._block_symbols()
         sigma, lam_gap = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx)
         h_in, g_in = ca.SX.sym("h_pts", 16 * (ni + 1)), ca.SX.sym("g_pts", 4 * (ni + 1))
-
-        def place(x: ca.SX) -> ca.SX:
-            return ca.vertcat(x[0], x[m], x[2 * m], x[1] if m == 2 else fps[0])
 
         def chain(z: ca.SX, places: list[ca.SX], h_pts: ca.SX, g_pts: ca.SX) -> ca.SX:
             out = ca.SX(z.numel(), z.numel())
@@ -291,25 +386,17 @@ class ReducedOcp:
                 out += ca.hessian(ca.dot(g_pts[4 * j : 4 * j + 4], pj), z)[0]
             return out
 
-        z = ca.vertcat(hs, xs, us, fps)
-        places = [place(xs)] + [place(_step(xs, us, hs * j / (ni + 1), m)) for j in range(1, ni + 1)]
         own = sigma * _interval_cost(hs, xs, us, fps[0] if m == 1 else None, st) - ca.dot(lam_gap, _step(xs, us, hs, m))
         blk = ca.triu(ca.hessian(own, z)[0] + chain(z, places, h_in, g_in))
         block = ca.Function("hess_interval", [z, sigma, lam_gap, h_in, g_in], [ca.vertcat(*blk.nonzeros())])
-        z_end = ca.vertcat(xs, fps)
-        h_end, g_end = ca.SX.sym("h_end", 16), ca.SX.sym("g_end", 4)
-        end = ca.triu(chain(z_end, [place(xs)], h_end, g_end))
+        z_end, h_end, g_end = ca.vertcat(xs, fps), ca.SX.sym("h_end", 16), ca.SX.sym("g_end", 4)
+        end = ca.triu(chain(z_end, places[:1], h_end, g_end))
         last = ca.Function("hess_node", [z_end, h_end, g_end], [ca.vertcat(*end.nonzeros())])
 
-        # global indices of the block variables
-        idx_k = np.vstack([np.arange(n)[None], self._ix + nx * np.arange(n)[None] + np.arange(nx)[:, None],
-                           self._iu + m * np.arange(n)[None] + np.arange(m)[:, None]]
-                          + ([np.full((1, n), n_w - 1)] if m == 1 else []))  # fmt: skip
-        idx_end = np.r_[self._ix + nx * n + np.arange(nx), [n_w - 1] if m == 1 else []].astype(int)
         r_k, c_k = blk.sparsity().get_triplet()
         r_e, c_e = end.sparsity().get_triplet()
-        rows_g = np.r_[idx_k[r_k].ravel(order="F"), idx_end[r_e]]
-        cols_g = np.r_[idx_k[c_k].ravel(order="F"), idx_end[c_e]]
+        rows_g = np.r_[self._z_index[r_k].ravel(order="F"), self._end_index[r_e]]
+        cols_g = np.r_[self._z_index[c_k].ravel(order="F"), self._end_index[c_e]]
         # CasADi nonzeros are column-major: number the distinct (row, col) pairs in that order
         key = cols_g * n_w + rows_g
         uniq, slot = np.unique(key, return_inverse=True)
@@ -321,24 +408,14 @@ class ReducedOcp:
                                             list(range(n_sel))), 1.0)  # fmt: skip
 
         w, lam_f, lam_g = ca.MX.sym("w", n_w), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
-        x = ca.reshape(w[self._ix : self._iu], nx, n + 1)
-        u = ca.reshape(w[self._iu : self._iu + m * n], m, n)
-        pts = self._points(w)
-        fp_row = pts[1, :] if m == 2 else ca.repmat(w[-1], 1, self.n_points)
         lam_p = ca.reshape(ca.mtimes(scatter, lam_g[self._n_gap : self._n_gap + n_sel]), rows, self.n_points)
-        h_all, g_all = point_hess.map(self.n_points)(ca.vertcat(pts[0, :], pts[m, :], pts[2 * m, :], fp_row), lam_p)
-
-        def per_interval(v: ca.MX, size: int) -> ca.MX:
-            """(size·(ni+1), N): node k's column, then the interior points of interval k."""
-            return ca.vertcat(v[:, :n], ca.reshape(v[:, n + 1 :], size * ni, n))
-
-        fp = ca.repmat(w[-1], 1, n) if m == 1 else ca.MX(0, n)
-        vals = block.map(n)(ca.vertcat(w[:n].T, x[:, :-1], u, fp), lam_f, ca.reshape(lam_g[: self._n_gap], nx, n),
-                            per_interval(h_all, 16), per_interval(g_all, 4))  # fmt: skip
-        vals_end = last(ca.vertcat(x[:, -1], w[-1] if m == 1 else ca.MX(0, 1)), h_all[:, n], g_all[:, n])
-        hess = ca.MX(sp, ca.mtimes(gather, ca.vertcat(ca.vec(vals), vals_end)))
-        p = ca.MX.sym("p", 0)
-        return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess"])
+        h_all, g_all = point_hess.map(self.n_points)(self._places(w), lam_p)
+        vals = block.map(n)(self._block_inputs(w), lam_f, ca.reshape(lam_g[: self._n_gap], nx, n),
+                            self._per_interval(h_all), self._per_interval(g_all))  # fmt: skip
+        x_end = w[self._end_index.tolist()]
+        hess = ca.MX(sp, ca.mtimes(gather, ca.vertcat(ca.vec(vals), last(x_end, h_all[:, n], g_all[:, n]))))
+        return ca.Function("nlp_hess_l", [w, ca.MX.sym("p", 0), lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
+                           ["hess"])  # fmt: skip
 
     def _point_function(self, cones: list[FrictionCone], width: int) -> ca.Function:
         """Constraint values at one point (s, ṡ, s̈, f_p): cones, pushes, joint speeds, f_p.

@@ -71,16 +71,15 @@ def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: Ocp
         g += [(cone.tangential_sq(ch) - cone.push(ch) ** 2) / scale**2, cone.push(ch) / scale]
         lbg += [np.full(m, -np.inf), np.zeros(m)]
         ubg += [np.zeros(m), np.full(m, np.inf)]
-    # Joint speeds: q'(s)² b ≤ q̇_max², linear in b.
-    g.append(ca.vec((coeffs.dq / qd_max) ** 2 * ca.repmat(b, 1, 12)))
-    lbg.append(np.full(12 * m, -np.inf))
-    ubg.append(np.ones(12 * m))
     t_seg = 2 * ds / (c[:-1] + c[1:] + 1e-9)
     nlp = {"x": ca.vertcat(b, c, a, fp), "f": ca.sum1(t_seg), "g": ca.vertcat(*g)}
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9, "ipopt.max_iter": 500}
     solver = ca.nlpsol("bound", "ipopt", nlp, opts)
     lbx = np.r_[np.zeros(m), np.zeros(m), np.full(m - 1, -np.inf), np.full(m, setup.fp_min)]
-    ubx = np.r_[np.full(m, np.inf), np.full(m, np.inf), np.full(m - 1, np.inf), np.full(m, setup.fp_max)]
+    # Joint speeds q'(s)²·b ≤ q̇_max² are bounds on b alone: the tightest joint at each grid point.
+    with np.errstate(divide="ignore"):
+        b_max = np.min((qd_max / np.abs(coeffs.dq)) ** 2, axis=1)
+    ubx = np.r_[b_max, np.full(m, np.inf), np.full(m - 1, np.inf), np.full(m, setup.fp_max)]
     for k in (0, m - 1):  # rest at both ends
         ubx[k] = 0.0
         ubx[m + k] = 0.0

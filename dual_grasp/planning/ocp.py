@@ -1,7 +1,7 @@
 """The force- and time-optimal control problem (eq 29) by multiple shooting, CasADi + IPOPT.
 
 State x = [σ, σ̇, σ̈] with σ = [s, f_p] (eqs 26-28), control u = σ⃛ (eq 27), free t_e, cost
-∫(1 + k1 f_p + k2 uᵀu) dt (eq 29a). Two choices make it fast without changing the problem:
+∫(1 + k1 f_p + k2 uᵀu) dt (eq 29a). Three choices make it small without changing the problem:
 
 * The joint coordinates of eq 28 are not carried as states. Along a fixed path q_j(t) is a
   function of s(t) alone — the analytic IK branch of the home posture — and eq 30b-c with
@@ -26,10 +26,13 @@ Two choices make each IPOPT iteration cheap, again without changing the problem:
   an s-window around the point's place in the guess — 1-5 rows instead of 12, which is most
   of the constraint Jacobian. A dropped row that the optimum violates is detected and the
   problem re-solved with it (:meth:`ReducedOcp.missing_joints`).
-* An exact Hessian of the Lagrangian assembled from per-interval blocks. The Lagrangian is a
-  sum of terms in z_k = (h_k, x_k, u_k[, f_p]) only, so its Hessian is block-diagonal; one
-  SX function gives a block and is mapped over the horizon, which is several times cheaper
-  than CasADi's generic MX Hessian of the same graph.
+* Exact derivatives assembled from per-interval blocks. Every term of the Lagrangian depends
+  on z_k = (h_k, x_k, u_k[, f_p]) only, and a check point sees z_k only through its place
+  (s, ṡ, s̈, f_p); so the Hessian is block-diagonal and both it and the constraint Jacobian are
+  4-variable point derivatives (mapped over all points, the coefficient table entering through
+  its Taylor model about the point's s) pushed through the exact steps by the chain rule —
+  1.0 and 0.65 ms per call at N = 40 instead of 4.5 and 2.3 ms for CasADi's generic MX
+  derivatives of the same graph.
 """
 
 from __future__ import annotations

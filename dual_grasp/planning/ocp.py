@@ -164,9 +164,9 @@ class ReducedOcp:
         if joints is None:
             joints = np.ones((self.n_points, 12), bool) if s_nodes is None else self.screen_joints(s_nodes)
         self.joints = joints
-        n_cones = len(cones)
+        self._joint_rows = slice(2 * len(cones), 2 * len(cones) + 12)  # in the rows of _point_function
         keep = np.ones((point.size1_out(0), self.n_points), bool)  # rows × points, as g_pts below
-        keep[2 * n_cones : 2 * n_cones + 12] = joints.T
+        keep[self._joint_rows] = joints.T
         self._keep = keep.ravel(order="F")
 
         # One SX kernel per interval (exact step + interior points), mapped over the horizon in
@@ -245,8 +245,7 @@ class ReducedOcp:
     def missing_joints(self, res: OcpResult, tol: float = 1e-6) -> np.ndarray | None:
         """Screened-out joint rows the optimum ``res`` violates: the enlarged ``joints`` mask, or None."""
         rows = np.asarray(self._point_rows(res.raw["x"]))  # (rows, n_points)
-        n_cones = (rows.shape[0] - 13) // 2
-        over = (np.abs(rows[2 * n_cones : 2 * n_cones + 12]).T > 1 + tol) & ~self.joints
+        over = (np.abs(rows[self._joint_rows]).T > 1 + tol) & ~self.joints
         if not over.any():
             return None
         # widen to the whole interval of each offending point, and to its neighbours

@@ -63,7 +63,8 @@ def run_node(
         node = factory()
         spinner = executor()
         spinner.add_node(node)
-        spinner.spin()
+        while rclpy.ok():  # what Executor.spin does; EventsExecutor.spin() busy-waits without dispatching here
+            spinner.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except DualGraspError as exc:

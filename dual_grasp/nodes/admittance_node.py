@@ -33,6 +33,7 @@ from collections.abc import Sequence
 import numpy as np
 from dual_grasp_msgs.msg import AdmittanceState, GraspPlan
 from geometry_msgs.msg import WrenchStamped
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
@@ -199,7 +200,7 @@ def _wrench(w, a: np.ndarray) -> None:
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``admittance_node --ros-args -p side:=left``."""
-    return run_node(AdmittanceNode, args)
+    return run_node(AdmittanceNode, args, executor=EventsExecutor)
 
 
 if __name__ == "__main__":

@@ -13,22 +13,29 @@ codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "Loc
 
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
 answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);
-``realtime`` — a 500 Hz wall-clock timer steps with the latest commands.
+``realtime`` — a thread of its own steps with the latest commands on absolute 2 ms wall-clock
+deadlines (:class:`dual_grasp.sim.pacing.Pacer`) and publishes from there (rcl publishers are
+thread-safe); the executor thread only takes commands and the plan. Its period statistics are
+logged when the node is destroyed (:attr:`FakeHardwareNode.period_summary`). Run it in a process of
+its own (the demo's ``--processes``): controllers sharing its interpreter delay its steps.
 Parameters: ``mode``, ``scene_file`` ('' = shipped).
 """
 
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
 from dual_grasp_msgs.msg import GraspPlan
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -41,9 +48,11 @@ from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
+PERIOD = 0.002  # s, one physics step
 
 
 class FakeHardwareNode(Node):
@@ -75,16 +84,18 @@ class FakeHardwareNode(Node):
         self._cw = cdr.WrenchStampedCodec("world")
         self._pose = cdr.PoseStampedCodec("world")
         self._quat = np.zeros(4)
-        if self.mode == "realtime":
-            self.create_timer(0.002, self._step)
-        else:
+        self._pacer = Pacer(PERIOD)
+        self._loop: threading.Thread | None = None  # realtime: started with the scene
+        if self.mode == "lockstep":
             self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
         self.pub_clock.publish(cdr.encode_clock(0, 0))
         self.steps = 0  # physics steps taken
         self.published = 0  # readings published (one message on each of the 8 topics; /clock has one more)
         self.resent = 0  # joint states + F/T wrenches re-sent by the lockstep watchdog
         self._steps_at_kick = -1
-        self.paused = False  # lockstep: hold the sim still (answers are kept; :meth:`resume` steps)
+        self.paused = False  # hold the sim still (lockstep: answers are kept; :meth:`resume` steps)
+        self.on_step: Callable[[Simulator], None] | None = None  # called after every step (e.g. video frames)
+        self._pause_at: tuple[float, Future] | None = None
 
     def _on_plan(self, msg: GraspPlan) -> None:
         if self.sim is not None:
@@ -104,6 +115,25 @@ class FakeHardwareNode(Node):
         # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
         self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
         self.steps += 1
+        if self.mode == "realtime":
+            self._loop = threading.Thread(target=self._run_realtime, name="fake_hardware_loop", daemon=True)
+            self._loop.start()
+
+    def _run_realtime(self) -> None:
+        while self._pacer.wait():
+            self._step()
+
+    @property
+    def period_summary(self) -> PeriodSummary:
+        """Realtime: period statistics of the stepping loop so far."""
+        return self._pacer.stats.summary()
+
+    def pause_at(self, t: float) -> Future:
+        """Pause (as :attr:`paused`) after the first step that reaches sim time ``t``; the returned
+        future is done then, with the sim time."""
+        future = Future()
+        self._pause_at = (t, future)
+        return future
 
     def _on_command(self, side: str, data: bytes) -> None:
         try:
@@ -139,6 +169,12 @@ class FakeHardwareNode(Node):
             self.sim.release_support()
         self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
         self.steps += 1
+        if self.on_step is not None:
+            self.on_step(self.sim)
+        if self._pause_at is not None and self.sim.t >= self._pause_at[0]:
+            self.paused = True
+            self._pause_at[1].set_result(self.sim.t)
+            self._pause_at = None
 
     def _publish(self, r: Readings, inputs_only: bool = False) -> None:
         sec, nsec = cdr.split_ns(round(r.t * 1e9))
@@ -162,10 +198,19 @@ class FakeHardwareNode(Node):
         w, x, y, z = self._quat.tolist()
         self.pub_pose.publish(self._pose.encode(sec, nsec, p[:3, 3].tolist(), (x, y, z, w)))
 
+    def destroy_node(self) -> None:
+        """Stop the realtime loop (its period statistics are logged), then destroy the node."""
+        if self._loop is not None:
+            self._pacer.stop()
+            self._loop.join()
+            self._loop = None
+            self.get_logger().info(f"realtime loop: {self.period_summary.line()}")
+        super().destroy_node()
+
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``fake_hardware_node --ros-args -p mode:=lockstep``."""
-    return run_node(FakeHardwareNode, args)
+    return run_node(FakeHardwareNode, args, executor=EventsExecutor)
 
 
 if __name__ == "__main__":

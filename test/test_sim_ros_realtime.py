@@ -1,0 +1,91 @@
+"""fake_hardware_node in realtime mode steps from its own wall-clock thread and publishes from there;
+pause_at stops the stepping at a sim time (what the demo waits on)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("dual_grasp_msgs")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from dual_grasp_msgs.msg import GraspPlan  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from dual_grasp.model.scene import load_scene  # noqa: E402
+from dual_grasp.nodes.convert import plan_to_msg  # noqa: E402
+from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode  # noqa: E402
+from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC  # noqa: E402
+from dual_grasp.sim.closed_loop import hold_plan  # noqa: E402
+
+
+@pytest.fixture
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def _rig(mode: str):
+    hw = FakeHardwareNode([Parameter("mode", value=mode)])
+    probe = Node("realtime_probe")
+    stamps: list[float] = []
+    probe.create_subscription(JointState, "/left/joint_states",
+                              lambda m: stamps.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec),
+                              qos_profile_sensor_data)
+    plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=0.2)
+    probe.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS).publish(plan_to_msg(plan, Time(sec=1)))
+    ex = EventsExecutor()
+    for n in (hw, probe):
+        ex.add_node(n)
+    return hw, probe, ex, stamps
+
+
+def test_realtime_steps_on_its_own_thread_and_reports_its_periods(ros):
+    hw, probe, ex, stamps = _rig("realtime")
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and len(stamps) < 100:
+        ex.spin_once(timeout_sec=0.05)
+    assert len(stamps) >= 100, "no joint states from the realtime loop"
+    assert np.all(np.diff(stamps) > 0) and hw.sim is not None and hw.steps >= 100
+    hw.destroy_node()  # stops and joins the loop, logs its statistics
+    steps = hw.steps
+    time.sleep(0.05)
+    assert hw.steps == steps, "the loop kept stepping after destroy_node"
+    s = hw.period_summary
+    assert s.steps == steps - 1, "every step but the settling one is paced"
+    assert s.rate > 0 and s.max_error >= s.p99_error >= 0.0
+    probe.destroy_node()
+
+
+def test_pause_at_stops_lockstep_at_that_sim_time(ros):
+    hw, probe, ex, stamps = _rig("lockstep")
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and hw.sim is None:
+        ex.spin_once(timeout_sec=0.05)
+    # no controllers here: answer the readings with zero commands by hand
+    pubs = [probe.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)
+            for s in ("left", "right")]
+    done = hw.pause_at(0.02)
+    while time.monotonic() < deadline and not done.done():
+        for p in pubs:
+            p.publish(Float64MultiArray(data=[0.0] * 6))
+        ex.spin_once(timeout_sec=0.01)
+    assert done.done() and hw.paused
+    assert done.result() == pytest.approx(0.02, abs=1e-9) and hw.sim.t == done.result()
+    steps = hw.steps
+    for _ in range(20):
+        for p in pubs:
+            p.publish(Float64MultiArray(data=[0.0] * 6))
+        ex.spin_once(timeout_sec=0.01)
+    assert hw.steps == steps
+    for n in (hw, probe):
+        n.destroy_node()

@@ -62,7 +62,7 @@ def bench_counts(motion: str) -> None:
     print(f"lost: {lost}")
 
 
-def _nodes(mode: str):
+def _nodes(mode: str, with_hardware: bool = True):
     import rclpy
     from builtin_interfaces.msg import Time
     from dual_grasp_msgs.msg import GraspPlan
@@ -75,16 +75,17 @@ def _nodes(mode: str):
     from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
     from dual_grasp.sim.closed_loop import hold_plan
 
-    plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=20.0)
+    plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=10.0)
     lock = mode == "lockstep"
     trigger = "joint_states" if lock else "timer"
     ctrls = [AdmittanceNode([Parameter("side", value=s), Parameter("trigger", value=trigger),
-                             Parameter("use_sim_time", value=not lock), Parameter("state_decimation", value=5)])
+                             Parameter("use_sim_time", value=not lock), Parameter("state_decimation", value=5)],
+                            name=f"admittance_{s}")
              for s in ("left", "right")]
-    hw = FakeHardwareNode([Parameter("mode", value=mode)])
+    hw = FakeHardwareNode([Parameter("mode", value=mode)]) if with_hardware else None
     probe = rclpy.create_node("bench_probe")
     probe.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS).publish(plan_to_msg(plan, Time(sec=3, nanosec=200_000_000)))
-    return hw, [*ctrls, hw, probe]
+    return hw, [*ctrls, *([hw] if hw else []), probe]
 
 
 def bench_lockstep(sim_seconds: float = 6.0) -> None:
@@ -97,11 +98,12 @@ def bench_lockstep(sim_seconds: float = 6.0) -> None:
         ex = EventsExecutor()
         for n in nodes:
             ex.add_node(n)
-        while hw.sim is None or hw.sim.t < 0.1:
+        while hw.sim is None or hw.sim.t < 0.1 or any(c.ctrl.ref is None for c in nodes[:2]):
             ex.spin_once(timeout_sec=0.05)
         t0, c0, s0 = time.perf_counter(), time.process_time(), hw.sim.t
-        while hw.sim.t < s0 + sim_seconds:
-            ex.spin_once(timeout_sec=0.05)
+        done = hw.pause_at(s0 + sim_seconds)  # as the demo runs it: the executor loops in C++
+        while not done.done():
+            ex.spin_until_future_complete(done, timeout_sec=1.0)
         wall, cpu, sim = time.perf_counter() - t0, time.process_time() - c0, hw.sim.t - s0
         print(f"lockstep over ROS topics (no recorder): {sim / wall:.2f}x real time wall, {sim / cpu:.2f}x per CPU "
               f"second ({sim:.1f} s sim: pre-squeeze + hold; target >= 2x); load average {os.getloadavg()[0]:.2f}")
@@ -111,38 +113,44 @@ def bench_lockstep(sim_seconds: float = 6.0) -> None:
         rclpy.try_shutdown()
 
 
-def bench_realtime(seconds: float = 5.0) -> None:
+def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
+    """fake_hardware_node (realtime) as its console script, both controllers in this process; the node
+    reports its own step-loop period statistics on shutdown ("realtime loop: ..." in its log)."""
+    import signal
+
     import rclpy
     from rclpy.experimental import EventsExecutor
 
-    rclpy.init()
-    try:
-        hw, nodes = _nodes("realtime")
-        ex = EventsExecutor()
-        for n in nodes:
-            ex.add_node(n)
-        stamps: list[float] = []
-        step = hw._step
-
-        def timed() -> None:
-            stamps.append(time.perf_counter())
-            step()
-
-        while hw.sim is None:
-            ex.spin_once(timeout_sec=0.05)
-        for t in hw.timers:  # the 500 Hz timer calls the bound method it was given: wrap it
-            t.callback = timed
-        t_end = time.perf_counter() + seconds
-        while time.perf_counter() < t_end:
-            ex.spin_once(timeout_sec=0.05)
-        err = np.abs(np.diff(stamps) - 0.002) * 1e3
-        print(f"realtime 500 Hz: {len(stamps) / seconds:.1f} steps/s, period error mean {err.mean():.3f} ms, "
-              f"p99 {np.percentile(err, 99):.3f} ms (target <= 0.6 ms), max {err.max():.2f} ms; "
-              f"sim advanced {hw.sim.t:.2f} s")
-        for n in nodes:
-            n.destroy_node()
-    finally:
-        rclpy.try_shutdown()
+    lines = []
+    for _ in range(runs):
+        with tempfile.TemporaryFile("w+") as log:
+            hw_proc = subprocess.Popen([str(Path(sys.executable).parent / "fake_hardware_node"), "--ros-args",
+                                        "-p", "mode:=realtime"], stdout=log, stderr=subprocess.STDOUT)
+            rclpy.init()
+            try:
+                _, nodes = _nodes("realtime", with_hardware=False)
+                ex = EventsExecutor()
+                for n in nodes:
+                    ex.add_node(n)
+                t_end = time.monotonic() + seconds + 2.0  # + start-up and plan transfer
+                while time.monotonic() < t_end:
+                    ex.spin_once(timeout_sec=0.05)
+                states = {n.ctrl.state.name for n in nodes[:2]}
+                hw_proc.send_signal(signal.SIGINT)
+                hw_proc.wait(20)
+                for n in nodes:
+                    n.destroy_node()
+            finally:
+                rclpy.try_shutdown()
+            log.seek(0)
+            line = next((ln for ln in log.read().splitlines() if "realtime loop:" in ln), "no report")
+            lines.append(line.split("realtime loop: ", 1)[-1] + f"; controllers {sorted(states)}")
+    p99 = [float(re.search(r"p99 ([\d.]+) ms", ln).group(1)) for ln in lines if "p99" in ln]
+    for ln in lines:
+        print(f"  realtime run: {ln}")
+    print(f"realtime 500 Hz (fake_hardware_node in its own process | both controllers in another): median p99 "
+          f"period error {statistics.median(p99) if p99 else float('nan'):.3f} ms over {len(p99)} runs "
+          f"(target <= 0.6 ms); load average {os.getloadavg()[0]:.2f}")
 
 
 def main() -> None:

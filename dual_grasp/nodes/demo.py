@@ -17,8 +17,10 @@ simulator's qpos is kept every 1/``VIDEO_FPS`` s of sim time and, after the run,
 ``run.mp4`` (:mod:`dual_grasp.sim.render`; the control loop only pays for the copies).
 
 Lockstep: the controllers step on each joint-state message (``trigger: joint_states``) on the
-simulator's stamps; realtime: the fake hardware steps on a 500 Hz wall-clock timer and the
-controllers on their 500 Hz timers on ``/clock``. AdmittanceState is published every
+simulator's stamps; realtime: the fake hardware steps from its own thread on 2 ms wall-clock
+deadlines and the controllers on their 500 Hz timers on ``/clock``. In one process the executor
+runs in C++ (``spin_until_future_complete``) until the fake hardware pauses itself at the end time;
+progress and signals are handled on a 0.1 s steady timer. AdmittanceState is published every
 ``state_decimation``-th step and on every state change (5 here: 100 Hz, the transitions exact).
 
 SIGINT/SIGTERM during a run: the controllers are stopped (zero velocity commanded and recorded),
@@ -197,8 +199,10 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
                     res: DemoResult, stop: threading.Event, frames: QposFrames | None = None) -> object:
     import rclpy
     from dual_grasp_msgs.srv import PlanGrasp
+    from rclpy.clock import Clock, ClockType
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
 
     from dual_grasp.nodes.admittance_node import AdmittanceNode
     from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
@@ -229,19 +233,25 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         plan, t_start = _accept_plan(future.result(), res)
         t_end = t_start + plan.t_e + opts.hold
         bar = Progress(t_end)
-        t0 = time.perf_counter()
-        interrupted = False
-        k = 0
-        while hw.sim is None or hw.sim.t < t_end:
-            ex.spin_once(timeout_sec=0.05)
-            if frames is not None and hw.sim is not None:
-                frames.sample(hw.sim.data)
-            k += 1
-            if k % 256 == 0 and hw.sim is not None:
+        if frames is not None:
+            hw.on_step = lambda sim: frames.sample(sim.data)
+        # The executor loops in C++ until the simulator has paused itself at t_end (True) or a signal
+        # came (False): no Python per message; progress and signals on a steady 0.1 s timer (its
+        # timeout is not checked while events keep coming).
+        finished = Future()
+        hw.pause_at(t_end).add_done_callback(lambda _: finished.set_result(True))
+
+        def tick() -> None:
+            if hw.sim is not None:
                 bar.update(hw.sim.t, _phase(hw.sim.t, t_start, plan.t_e))
-                if stop.is_set():
-                    interrupted = True
-                    break
+            if stop.is_set() and not finished.done():
+                finished.set_result(False)
+
+        ticker = client_node.create_timer(0.1, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        t0 = time.perf_counter()
+        ex.spin_until_future_complete(finished)
+        client_node.destroy_timer(ticker)
+        interrupted = not finished.result()
         bar.done()
         res.exec_wall = time.perf_counter() - t0
         res.sim_time = hw.sim.t if hw.sim is not None else 0.0

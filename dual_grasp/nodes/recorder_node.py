@@ -167,15 +167,16 @@ class RecorderNode(Node):
         self.writer.maybe_flush()
 
     def _callback(self, topic: str, stamped: bool) -> Callable[[bytes], None]:
-        clock, write = self.get_clock(), self.writer.write
+        # the rcl clock itself: Clock.now() wraps the same reading in a Time object (3 µs a message here)
+        get_now, write = self.get_clock().handle.get_now, self.writer.write
 
         if stamped:
             def on_message(data: bytes) -> None:
-                t = clock.now().nanoseconds
+                t = get_now().nanoseconds
                 write(topic, data, t, header_stamp_ns(data) or t)
         else:
             def on_message(data: bytes) -> None:
-                t = clock.now().nanoseconds
+                t = get_now().nanoseconds
                 write(topic, data, t, t)
         return on_message
 

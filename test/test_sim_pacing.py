@@ -1,9 +1,8 @@
 """Wall-clock pacing of the realtime fake hardware (dual_grasp.sim.pacing): deadlines, restart after an
-overrun, stop, and the period statistics (no ROS)."""
+overrun, polling the last part of a period, and the period statistics (no ROS)."""
 
 from __future__ import annotations
 
-import threading
 import time
 
 import pytest
@@ -37,31 +36,42 @@ def test_pacer_keeps_absolute_deadlines_and_restarts_after_an_overrun():
     p = Pacer(0.002)
     t0 = time.monotonic_ns()
     for _ in range(20):
-        assert p.wait()
+        p.wait()
     # 20 waits = 19 periods after the first (which returns at once): never sooner than the deadlines
     assert time.monotonic_ns() - t0 >= 19 * 2 * MS
     late_before = p.stats.late
     time.sleep(0.02)  # a step that overran ten periods
-    assert p.wait()
+    p.wait()
     assert p.stats.late == late_before + 1
     t1 = time.monotonic_ns()
-    assert p.wait()  # the deadlines restarted from the late step: the next is one period on, not a burst
+    p.wait()  # the deadlines restarted from the late step: the next is one period on, not a burst
     assert time.monotonic_ns() - t1 >= 1 * MS
 
 
-def test_stop_ends_a_waiting_loop():
-    p = Pacer(0.002)
-    steps = []
-    th = threading.Thread(target=lambda: [steps.append(1) for _ in iter(p.wait, False)])
-    th.start()
-    time.sleep(0.05)
-    p.stop()
-    th.join(timeout=1.0)
-    assert not th.is_alive() and steps
-    assert not p.wait()
+def test_work_is_taken_while_waiting_and_the_last_part_is_polled():
+    """take() gets the time to the spin window, then zero timeouts until the deadline."""
+    p = Pacer(0.002, spin=0.0015)
+    p.wait()  # first deadline: now
+    timeouts: list[float] = []
+
+    def take(timeout: float) -> None:
+        timeouts.append(timeout)
+        time.sleep(min(timeout, 1e-4))
+
+    t0 = time.monotonic_ns()
+    p.wait(take)
+    assert time.monotonic_ns() - t0 >= 1.9 * MS
+    assert 0 < timeouts[0] <= 0.0005 + 1e-6, "blocks only until the spin window opens"
+    assert timeouts.count(0.0) >= 3 and timeouts[-1] == 0.0, "the last 1.5 ms are polled"
+    assert p.stats.steps == 2
 
 
 @pytest.mark.parametrize("period", [0.0, -0.002, float("nan")])
 def test_bad_period(period):
     with pytest.raises(ValueError, match="period"):
         Pacer(period)
+
+
+def test_bad_spin():
+    with pytest.raises(ValueError, match="spin"):
+        Pacer(0.002, spin=0.003)

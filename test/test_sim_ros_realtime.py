@@ -1,8 +1,9 @@
-"""fake_hardware_node in realtime mode steps from its own wall-clock thread and publishes from there;
-pause_at stops the stepping at a sim time (what the demo waits on)."""
+"""fake_hardware_node in realtime mode paces its steps in the executor's thread (FakeHardwareNode.spin)
+and publishes from there; pause_at stops the stepping at a sim time (what the demo waits on)."""
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -49,21 +50,31 @@ def _rig(mode: str):
     return hw, probe, ex, stamps
 
 
-def test_realtime_steps_on_its_own_thread_and_reports_its_periods(ros):
+def test_realtime_paces_its_steps_in_spin_and_reports_its_periods(ros):
     hw, probe, ex, stamps = _rig("realtime")
     deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline and len(stamps) < 100:
-        ex.spin_once(timeout_sec=0.05)
+    t0 = None
+
+    def enough() -> bool:
+        nonlocal t0
+        if hw.sim is not None and t0 is None:
+            t0 = time.monotonic()
+        return len(stamps) >= 100 or time.monotonic() > deadline
+
+    hw.spin(ex, until=enough)  # the probe's subscription is served while the node waits
+    wall = time.monotonic() - t0
     assert len(stamps) >= 100, "no joint states from the realtime loop"
     assert np.all(np.diff(stamps) > 0) and hw.sim is not None and hw.steps >= 100
-    hw.destroy_node()  # stops and joins the loop, logs its statistics
     steps = hw.steps
-    time.sleep(0.05)
-    assert hw.steps == steps, "the loop kept stepping after destroy_node"
     s = hw.period_summary
     assert s.steps == steps - 1, "every step but the settling one is paced"
     assert s.rate > 0 and s.max_error >= s.p99_error >= 0.0
-    probe.destroy_node()
+    assert hw.sim.t <= wall + 0.01, "sim time does not run ahead of the wall clock"
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER, "the realtime priority ends with spin"
+    ex.spin_once(timeout_sec=0.05)
+    assert hw.steps == steps, "no steps outside spin"
+    for n in (hw, probe):
+        n.destroy_node()
 
 
 def test_pause_at_stops_lockstep_at_that_sim_time(ros):

@@ -32,6 +32,7 @@ def run_node(
     factory: Callable[[], Node],
     args: Sequence[str] | None = None,
     executor: Callable[[], Executor] = SingleThreadedExecutor,
+    loop: Callable[[Node, Executor], None] | None = None,
 ) -> int:
     """Run one node until shutdown and return the process exit code.
 
@@ -44,6 +45,9 @@ def run_node(
     executor:
         Executor class or factory, e.g. ``MultiThreadedExecutor`` for a node whose
         callbacks must run concurrently.
+    loop:
+        ``loop(node, executor)`` runs until shutdown instead of the plain ``spin_once`` loop
+        (the realtime fake hardware paces its steps in it).
 
     Unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set, it is set to ``LOCALHOST``.
 
@@ -63,6 +67,8 @@ def run_node(
         node = factory()
         spinner = executor()
         spinner.add_node(node)
+        if loop is not None:
+            loop(node, spinner)
         while rclpy.ok():  # what Executor.spin does; EventsExecutor.spin() busy-waits without dispatching here
             spinner.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):

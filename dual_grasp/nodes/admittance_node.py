@@ -22,7 +22,8 @@ The node is named ``admittance_node``; run two with distinct names (the demo use
 Python), and key their ``--params-file`` sections by those names.
 
 Joint states and wrenches are subscribed raw and the command published as bytes through
-:mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget, README "Lockstep speed").
+:mod:`dual_grasp.nodes.cdr` (no per-step message objects: the lockstep budget; README, "What the nodes
+do per 2 ms step").
 """
 
 from __future__ import annotations

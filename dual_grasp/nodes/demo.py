@@ -126,7 +126,10 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
     params = {
         "planner_node": {"scene_file": scene, "fp_mode": opts.fp_mode, "intervals": int(opts.intervals),
                          "start_delay": start_delay, "use_sim_time": True},
-        "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene},
+        # in one process the controllers and the recorder share the stepping thread: no RT priority or
+        # polling there (they would starve it); in a process of its own the node's defaults apply
+        "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene,
+                               **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
         # lockstep: the controllers run on the simulator's stamps, no /clock subscription needed
         **{f"admittance_{side}": {"side": side, "scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
                                   "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION}
@@ -249,7 +252,10 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
 
         ticker = client_node.create_timer(0.1, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         t0 = time.perf_counter()
-        ex.spin_until_future_complete(finished)
+        if opts.realtime:
+            hw.spin(ex, until=finished.done)  # the paced steps take the executor's thread
+        else:
+            ex.spin_until_future_complete(finished)
         client_node.destroy_timer(ticker)
         interrupted = not finished.result()
         bar.done()

@@ -9,28 +9,33 @@ convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/conta
 ``/<side>/forward_velocity_controller/commands``.
 
 The 500 Hz topics are published as serialized bytes and the commands subscribed raw, through the
-codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "Lockstep speed").
+codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "What the nodes do per 2 ms step").
 
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
 answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);
-``realtime`` — a thread of its own steps with the latest commands on absolute 2 ms wall-clock
-deadlines (:class:`dual_grasp.sim.pacing.Pacer`) and publishes from there (rcl publishers are
-thread-safe); the executor thread only takes commands and the plan. Its period statistics are
-logged when the node is destroyed (:attr:`FakeHardwareNode.period_summary`). Run it in a process of
-its own (the demo's ``--processes``): controllers sharing its interpreter delay its steps.
-Parameters: ``mode``, ``scene_file`` ('' = shipped).
+``realtime`` — :meth:`FakeHardwareNode.spin` owns the executor's thread: it takes messages while it
+waits for each absolute 2 ms wall-clock deadline (:class:`dual_grasp.sim.pacing.Pacer`, polling the last
+``spin_wait`` s instead of sleeping) and steps with the latest commands at the deadline, at SCHED_FIFO
+priority ``realtime_priority`` where the OS allows it. One thread, so a step never waits for the GIL
+held by a preempted executor thread. Its period statistics are logged when the node is destroyed
+(:attr:`FakeHardwareNode.period_summary`). Run it in a process of its own (the demo's ``--processes``):
+controllers sharing its thread delay its steps.
+Parameters: ``mode``, ``scene_file`` ('' = shipped), ``realtime_priority`` (1-99, 0 = normal
+scheduling; default 50), ``spin_wait`` (s, default 0.0013).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import struct
-import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import mujoco
 import numpy as np
 from dual_grasp_msgs.msg import GraspPlan
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -64,6 +69,13 @@ class FakeHardwareNode(Node):
         if self.mode not in MODES:
             raise ConfigError("mode", f"must be one of {MODES}, got {self.mode!r}")
         self.scene = load_scene(self.declare_parameter("scene_file", "").value or None)
+        self.realtime_priority = self.declare_parameter("realtime_priority", 50).value
+        if isinstance(self.realtime_priority, bool) or self.realtime_priority not in range(100):
+            raise ConfigError("realtime_priority", f"must be an integer in [0, 99] (0: normal scheduling), got "
+                                                   f"{self.realtime_priority!r}")
+        spin = self.declare_parameter("spin_wait", 0.0013).value
+        if isinstance(spin, bool) or not isinstance(spin, float | int) or not 0 <= spin <= PERIOD:
+            raise ConfigError("spin_wait", f"must be a number of seconds in [0, {PERIOD}], got {spin!r}")
         self.sim: Simulator | None = None
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
@@ -84,8 +96,7 @@ class FakeHardwareNode(Node):
         self._cw = cdr.WrenchStampedCodec("world")
         self._pose = cdr.PoseStampedCodec("world")
         self._quat = np.zeros(4)
-        self._pacer = Pacer(PERIOD)
-        self._loop: threading.Thread | None = None  # realtime: started with the scene
+        self._pacer = Pacer(PERIOD, spin=float(spin))
         if self.mode == "lockstep":
             self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
         self.pub_clock.publish(cdr.encode_clock(0, 0))
@@ -115,17 +126,50 @@ class FakeHardwareNode(Node):
         # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
         self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
         self.steps += 1
-        if self.mode == "realtime":
-            self._loop = threading.Thread(target=self._run_realtime, name="fake_hardware_loop", daemon=True)
-            self._loop.start()
 
-    def _run_realtime(self) -> None:
-        while self._pacer.wait():
-            self._step()
+    def spin(self, executor: Executor, until: Callable[[], bool] | None = None) -> None:
+        """Run ``executor`` (which has this node) until ``until()`` is true (default: the context ends).
+
+        Lockstep: the executor alone (steps happen in the command callbacks). Realtime: messages are
+        taken while waiting for each deadline and the step runs at it, in this thread, raised to
+        SCHED_FIFO ``realtime_priority`` for the duration (a warning if the OS refuses).
+        """
+        done = until or (lambda: not self.context.ok())
+        if self.mode == "lockstep":
+            while not done():
+                executor.spin_once(timeout_sec=0.1)
+            return
+        with self._realtime_priority():
+            while not done():
+                if self.sim is None or self.paused:
+                    executor.spin_once(timeout_sec=0.05)
+                    continue
+                self._pacer.wait(lambda timeout: executor.spin_once(timeout_sec=timeout))
+                self._step()
+
+    @contextlib.contextmanager
+    def _realtime_priority(self) -> Iterator[None]:
+        """SCHED_FIFO at ``realtime_priority`` for this thread while inside, then the policy it had."""
+        if self.realtime_priority == 0:
+            yield
+            return
+        policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
+        except OSError as exc:
+            self.get_logger().warning(f"realtime_priority {self.realtime_priority}: SCHED_FIFO refused ({exc}); "
+                                      "stepping at normal priority (grant rtprio in /etc/security/limits.conf, "
+                                      "or set realtime_priority:=0)")
+            yield
+            return
+        try:
+            yield
+        finally:
+            os.sched_setscheduler(0, policy, param)
 
     @property
     def period_summary(self) -> PeriodSummary:
-        """Realtime: period statistics of the stepping loop so far."""
+        """Realtime: period statistics of the stepping loop so far (the settling step is not paced)."""
         return self._pacer.stats.summary()
 
     def pause_at(self, t: float) -> Future:
@@ -199,18 +243,15 @@ class FakeHardwareNode(Node):
         self.pub_pose.publish(self._pose.encode(sec, nsec, p[:3, 3].tolist(), (x, y, z, w)))
 
     def destroy_node(self) -> None:
-        """Stop the realtime loop (its period statistics are logged), then destroy the node."""
-        if self._loop is not None:
-            self._pacer.stop()
-            self._loop.join()
-            self._loop = None
+        """Log the realtime loop's period statistics, then destroy the node."""
+        if self.mode == "realtime" and self._pacer.stats.steps:
             self.get_logger().info(f"realtime loop: {self.period_summary.line()}")
         super().destroy_node()
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``fake_hardware_node --ros-args -p mode:=lockstep``."""
-    return run_node(FakeHardwareNode, args, executor=EventsExecutor)
+    return run_node(FakeHardwareNode, args, executor=EventsExecutor, loop=FakeHardwareNode.spin)
 
 
 if __name__ == "__main__":

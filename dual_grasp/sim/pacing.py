@@ -1,16 +1,16 @@
 """Wall-clock pacing of a periodic loop on absolute deadlines, and its period statistics (no ROS).
 
-:class:`Pacer` sleeps until the next deadline ``t0 + k·period`` (not ``period`` after the last
-step, so lateness never accumulates); a step that starts late is followed by one that catches up,
-so the average rate stays exact. :class:`PeriodStats` keeps the error of every measured period
-(start-to-start interval minus the period) in a fixed histogram, so a loop can run for hours in
-bounded memory and still report mean, p99 and max.
+:class:`Pacer` waits for the next deadline ``t0 + k·period`` (not ``period`` after the last
+step, so lateness never accumulates), doing other work meanwhile; a step that starts late is
+followed by one that catches up, so the average rate stays exact. :class:`PeriodStats` keeps the
+error of every measured period (start-to-start interval minus the period) in a fixed histogram, so
+a loop can run for hours in bounded memory and still report mean, p99 and max.
 """
 
 from __future__ import annotations
 
-import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,35 +74,37 @@ class PeriodStats:
 
 
 class Pacer:
-    """Sleep until absolute deadlines ``t0 + k·period`` (monotonic clock) and measure the periods.
+    """Absolute deadlines ``t0 + k·period`` (monotonic clock), and the measured periods.
 
-    ``wait()`` returns False once ``stop()`` was called (at the latest after one period).
+    Parameters
+    ----------
+    period : s.
+    spin : the last ``spin`` s before a deadline are polled instead of slept: on this VM a wake-up
+        from sleep is up to ~1 ms late at p99 (even in C), a poll is on time.
     """
 
-    def __init__(self, period: float) -> None:
+    def __init__(self, period: float, spin: float = 0.0) -> None:
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
+        if not 0 <= spin <= period:
+            raise ValueError(f"spin must be in [0, period], got {spin}")
         self.period_ns = round(period * 1e9)
+        self.spin_ns = round(spin * 1e9)
         self.stats = PeriodStats(self.period_ns)
-        self._stop = threading.Event()
         self._next: int | None = None
 
-    def wait(self) -> bool:
-        """Block until the next deadline; False when stopped."""
+    def wait(self, take: Callable[[float], object] = time.sleep) -> None:
+        """Return at the next deadline, calling ``take(timeout_s)`` until then.
+
+        ``take`` waits at most its timeout for other work and does it (``executor.spin_once``), or
+        just sleeps; within ``spin`` of the deadline it is called with timeout 0. A call that
+        returns more than a whole period late restarts the deadlines (no catch-up burst).
+        """
         now = time.monotonic_ns()
         late = self._next is not None and now - self._next > self.period_ns
         if self._next is None or late:
-            self._next = now  # (re)start; after an overrun of a whole period, skip the missed deadlines
-        if self._next > now:
-            # clock_nanosleep; at most one period of stop latency. Busy-waiting the last 0.3 ms (so that
-            # an idle virtual CPU need not be woken) and SCHED_FIFO were tried here: no better p99.
-            time.sleep((self._next - now) * 1e-9)
-        if self._stop.is_set():
-            return False
+            self._next = now
+        while (left := self._next - time.monotonic_ns()) > 0:
+            take(max(left - self.spin_ns, 0) * 1e-9)
         self.stats.add(time.monotonic_ns(), late)
         self._next += self.period_ns
-        return True
-
-    def stop(self) -> None:
-        """Make ``wait`` return False (from any thread)."""
-        self._stop.set()

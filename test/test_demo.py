@@ -65,6 +65,15 @@ def test_in_process_bag_has_every_topic_in_order(in_process):
     assert res.metrics.aborts == 0
 
 
+def test_in_process_realtime_is_paced_by_the_wall_clock_and_completes(tmp_path):
+    """--realtime in one process: the fake hardware's spin() steps every node's callbacks between
+    deadlines, through execution, hold and release; sim time never runs ahead of the wall clock."""
+    res = run_demo(DemoOptions(out=tmp_path, hold=0.2, realtime=True, **FAST))
+    assert res.report.is_file() and res.metrics.aborts == 0
+    assert {k: res.recorded.get(k) for k in res.published} == res.published  # nothing lost
+    assert res.sim_time > 7.0 and res.exec_wall >= 0.99 * res.sim_time - 0.05
+
+
 def test_analyze_reproduces_eps_and_slip_from_raw_messages(in_process, tmp_path):
     res = in_process
     assert cli_main(["analyze", str(res.bag), "--out", str(tmp_path)]) == 0

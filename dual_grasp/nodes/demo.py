@@ -265,8 +265,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
             for c in ctrls:
                 c.ctrl.abort("interrupted by the user")
             n0 = hw.steps
-            while hw.steps < n0 + 5:
-                ex.spin_once(timeout_sec=0.05)
+            hw.spin(ex, until=lambda: hw.steps >= n0 + 5)
         hw.paused = True
         drain(ex, rec)
         res.recorded = rec.close()
@@ -288,8 +287,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
             c.ctrl.release(t_rel)
         hw.resume()
         release_time = load_gains().release_time
-        while hw.sim.t < t_rel + release_time + 0.05 and not stop.is_set():
-            ex.spin_once(timeout_sec=0.05)
+        hw.spin(ex, until=lambda: hw.sim.t >= t_rel + release_time + 0.05 or stop.is_set())
         return plan
     finally:
         for n in nodes:

@@ -150,22 +150,21 @@ class FakeHardwareNode(Node):
     @contextlib.contextmanager
     def _realtime_priority(self) -> Iterator[None]:
         """SCHED_FIFO at ``realtime_priority`` for this thread while inside, then the policy it had."""
-        if self.realtime_priority == 0:
-            yield
-            return
         policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
-        except OSError as exc:
-            self.get_logger().warning(f"realtime_priority {self.realtime_priority}: SCHED_FIFO refused ({exc}); "
-                                      "stepping at normal priority (grant rtprio in /etc/security/limits.conf, "
-                                      "or set realtime_priority:=0)")
-            yield
-            return
+        raised = False
+        if self.realtime_priority:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
+                raised = True
+            except OSError as exc:
+                self.get_logger().warning(f"realtime_priority {self.realtime_priority}: SCHED_FIFO refused ({exc}); "
+                                          "stepping at normal priority (grant rtprio in /etc/security/limits.conf, "
+                                          "or set realtime_priority:=0)")
         try:
             yield
         finally:
-            os.sched_setscheduler(0, policy, param)
+            if raised:
+                os.sched_setscheduler(0, policy, param)
 
     @property
     def period_summary(self) -> PeriodSummary:

@@ -158,8 +158,10 @@ class ReducedOcp:
         self.cones = cones
         n, m, ni = setup.intervals, setup.m, setup.interior
         nx = 3 * m
-        self._interp = ca.interpolant("coef", "bspline", [coeffs.s], coeffs.table().ravel(order="C"))
-        point = self._point_function(cones, coeffs.table().shape[1])
+        table = coeffs.table()
+        self._width = table.shape[1]  # coefficients per s
+        self._interp = ca.interpolant("coef", "bspline", [coeffs.s], table.ravel(order="C"))
+        point = self._point_function(cones, self._width)
         self.n_points = (n + 1) + n * ni
         if joints is None:
             joints = np.ones((self.n_points, 12), bool) if s_nodes is None else self.screen_joints(s_nodes)
@@ -273,7 +275,7 @@ class ReducedOcp:
         order 1, p → nonzeros of ∂rows/∂p (rows × 4, with its sparsity); for order 2,
         (p, λ) → [vec ∇²(λ·rows) (16), ∇(λ·rows) (4)].
         """
-        width = self.coeffs.table().shape[1]
+        width = self._width
         q, c, p4 = ca.SX.sym("q", 4), ca.SX.sym("c", width, order + 1), ca.SX.sym("p", 4)
         coef = sum(c[:, i] * q[0] ** i / math.factorial(i) for i in range(order + 1))
         rows_q = self._rows(coef, q[1], q[2], q[3])

@@ -1,15 +1,12 @@
-"""``dual-grasp demo`` end to end (issue 6): in one process, as processes over DDS, and interrupted.
+"""``dual-grasp demo`` end to end (issue 6): in one process (lockstep and realtime) and as processes.
 
-Short runs: the 3d1 motion planned with 20 intervals, 0.2-0.3 s of hold. The in-process run's bag is
-read with rosbags and its ε (eqs 36-37) and slip are recomputed here from the raw messages.
+Interrupting a run (SIGINT, SIGTERM, SIGKILL) is tested in test_robustness_demo.py. Short runs: the
+3d1 motion planned with 20 intervals, 0.2-0.3 s of hold. The in-process run's bag is read with
+rosbags and its ε (eqs 36-37) and slip are recomputed here from the raw messages.
 """
 
 from __future__ import annotations
 
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +17,6 @@ pytest.importorskip("dual_grasp_msgs")
 
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from dual_grasp.analysis.bag import is_finalised  # noqa: E402
 from dual_grasp.cli import main as cli_main  # noqa: E402
 from dual_grasp.model.kinematics import Arm  # noqa: E402
 from dual_grasp.nodes.demo import DemoOptions, run_demo  # noqa: E402
@@ -126,30 +122,6 @@ def test_processes_execute_a_plan_over_dds(tmp_path):
     assert res.recorded["/sim/object_pose"] >= (res.t_e + 3.0) / 0.002 * 0.95
     logs = sorted((tmp_path / "logs").glob("*.log"))
     assert len(logs) == 5
-
-
-def test_sigint_mid_run_leaves_a_finalised_bag(tmp_path):
-    cmd = [sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", "3d1", "--intervals", "20", "--out",
-           str(tmp_path)]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 90
-        for line in p.stderr:  # progress lines (not a terminal: one per 10 %)
-            if "presqueeze" in line and "%" in line or time.monotonic() > deadline:
-                break
-        time.sleep(0.5)
-        p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    assert p.returncode == 130, err
-    bag = tmp_path / "run.mcap"
-    assert is_finalised(bag)
-    msgs, _ = _read(bag)
-    assert "/sim/object_pose" in msgs
-    for side in ("left", "right"):  # the last commands are zero velocity
-        assert msgs[f"/{side}/forward_velocity_controller/commands"][-1].data.tolist() == [0.0] * 6
 
 
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys):

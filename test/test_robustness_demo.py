@@ -1,8 +1,7 @@
 """Robustness row 9 (issue 7, docs/robustness.md): ``dual-grasp demo`` killed mid-run.
 
-SIGINT is covered by test_demo.py::test_sigint_mid_run_leaves_a_finalised_bag; here SIGTERM must
-finalise the MCAP the same way, and after SIGKILL the file must be readable up to its last
-complete chunk with ``dual-grasp recover``.
+SIGINT (Ctrl-C) and SIGTERM must stop the run and finalise the MCAP, and after SIGKILL the file must
+be readable up to its last complete chunk with ``dual-grasp recover``.
 """
 
 from __future__ import annotations
@@ -38,11 +37,12 @@ def _topics(bag: Path) -> dict[str, int]:
         return {c.topic: c.msgcount for c in r.connections}
 
 
-def test_row9_sigterm_mid_demo_finalises_the_bag(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_row9_signal_mid_demo_finalises_the_bag(tmp_path, sig):
     p = _demo_until_presqueeze(tmp_path)
     try:
         time.sleep(0.5)
-        p.send_signal(signal.SIGTERM)
+        p.send_signal(sig)
         _, err = p.communicate(timeout=60)
     finally:
         if p.poll() is None:

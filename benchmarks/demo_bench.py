@@ -77,14 +77,20 @@ def _nodes(mode: str, with_hardware: bool = True):
 
     plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=10.0)
     lock = mode == "lockstep"
-    trigger = "joint_states" if lock else "timer"
-    ctrls = [AdmittanceNode([Parameter("side", value=s), Parameter("trigger", value=trigger),
-                             Parameter("use_sim_time", value=not lock), Parameter("state_decimation", value=5)],
+    ctrls = [AdmittanceNode([Parameter("side", value=s), Parameter("trigger", value="joint_states"),
+                             Parameter("watchdog", value=not lock), Parameter("state_decimation", value=5)],
                             name=f"admittance_{s}")
              for s in ("left", "right")]
     hw = FakeHardwareNode([Parameter("mode", value=mode)]) if with_hardware else None
     probe = rclpy.create_node("bench_probe")
-    probe.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS).publish(plan_to_msg(plan, Time(sec=3, nanosec=200_000_000)))
+    pub = probe.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS)
+    t_end = time.monotonic() + 30.0
+    while pub.get_subscription_count() < 3 and time.monotonic() < t_end:  # the hardware may be another process
+        time.sleep(0.05)
+    # s = 0 after the pre-squeeze: at 3.2 s sim time in lockstep; in realtime every node is on the system clock
+    start = 3.2 if lock else time.time() + 6.0  # (1.4 MB to three readers: up to 2 s here)
+    sec, nsec = divmod(round(start * 1e9), 1_000_000_000)
+    pub.publish(plan_to_msg(plan, Time(sec=sec, nanosec=nsec)))
     return hw, [*ctrls, *([hw] if hw else []), probe]
 
 
@@ -122,7 +128,10 @@ def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
     from rclpy.experimental import EventsExecutor
 
     lines = []
-    for _ in range(runs):
+    domain = int(os.environ["ROS_DOMAIN_ID"])
+    for k in range(runs):
+        # a domain per run: the graph may still list the last run's (killed) hardware as a plan reader
+        os.environ["ROS_DOMAIN_ID"] = str((domain + k) % 200 + 1)
         with tempfile.TemporaryFile("w+") as log:
             hw_proc = subprocess.Popen([str(Path(sys.executable).parent / "fake_hardware_node"), "--ros-args",
                                         "-p", "mode:=realtime"], stdout=log, stderr=subprocess.STDOUT)
@@ -132,10 +141,13 @@ def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
                 ex = EventsExecutor()
                 for n in nodes:
                     ex.add_node(n)
-                t_end = time.monotonic() + seconds + 2.0  # + start-up and plan transfer
+                t_end = time.monotonic() + 30.0  # start-up, plan transfer, scene build
+                while any(n._q is None for n in nodes[:2]) and time.monotonic() < t_end:
+                    ex.spin_once(timeout_sec=0.05)
+                t_end = time.monotonic() + seconds
                 while time.monotonic() < t_end:
                     ex.spin_once(timeout_sec=0.05)
-                states = {n.ctrl.state.name for n in nodes[:2]}
+                states = {f"{n.ctrl.state.name} ({n.ctrl.reason})" for n in nodes[:2]}
                 hw_proc.send_signal(signal.SIGINT)
                 hw_proc.wait(20)
                 for n in nodes:

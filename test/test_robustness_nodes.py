@@ -24,6 +24,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from dual_grasp.control import State
 from dual_grasp.model.scene import SIDES, load_scene
@@ -230,7 +231,7 @@ def good_plan():
 
 @pytest.fixture()
 def lockstep(ros, tmp_path) -> Iterator[ControllerRig]:
-    rig = ControllerRig([Parameter("trigger", value="joint_states"),
+    rig = ControllerRig([Parameter("trigger", value="joint_states"), Parameter("watchdog", value=False),
                          Parameter("gains_file", value=_gains_file(tmp_path))])
     yield rig
     rig.close()
@@ -296,5 +297,38 @@ def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_pla
         st = rig.states[-1]
         assert st.reason.startswith("joint state is ") and st.reason.endswith(" ms old (limit 20 ms)"), st.reason
         assert list(st.commanded_qd) == [0.0] * 6
+    finally:
+        rig.close()
+
+
+def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tmp_path, good_plan):
+    """trigger joint_states (the hardware cycle drives the steps): when the readings stop, no step comes
+    to notice it; the watchdog does, names the silent stream, and commands zero velocity."""
+    rig = ControllerRig([Parameter("trigger", value="joint_states"),
+                         Parameter("gains_file", value=_gains_file(tmp_path))])
+    commands: list[list[float]] = []
+    rig.probe.create_subscription(Float64MultiArray, "/left/forward_velocity_controller/commands",
+                                  lambda m: commands.append(list(m.data)), 10)
+    try:
+        q0 = good_plan.samples.q_left[0]
+        rig.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN)))
+        t = T_PLAN + 0.1
+        for _ in range(20):  # 500 Hz readings, each answered: EXECUTING
+            count = len(rig.states)
+            rig.inputs(t, q0)
+            _spin_until(rig.executor, lambda n=count: len(rig.states) > n, 10.0)
+            assert rig.states[-1].state == State.EXECUTING
+            t += 0.002
+            end = time.monotonic() + 0.002
+            while time.monotonic() < end:
+                rig.executor.spin_once(timeout_sec=0.001)
+        assert any(any(c) for c in commands), "the controller moved the arm while fed"
+        t_stop = time.monotonic()
+        _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
+        st = rig.states[-1]
+        assert st.reason.startswith("joint state silent for ") and st.reason.endswith(" ms (limit 20 ms)"), st.reason
+        assert 20.0 < float(st.reason.split()[4]) < 1000.0 and time.monotonic() - t_stop < 1.0
+        assert list(st.commanded_qd) == [0.0] * 6
+        _spin_until(rig.executor, lambda: commands and commands[-1] == [0.0] * 6, 10.0)
     finally:
         rig.close()

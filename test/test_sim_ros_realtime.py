@@ -1,5 +1,6 @@
 """fake_hardware_node in realtime mode paces its steps in the executor's thread (FakeHardwareNode.spin)
-and publishes from there; pause_at stops the stepping at a sim time (what the demo waits on)."""
+and publishes from there, stamped on the system clock; pause_at stops the stepping at a stamp (what
+the demo waits on)."""
 
 from __future__ import annotations
 
@@ -70,6 +71,9 @@ def test_realtime_paces_its_steps_in_spin_and_reports_its_periods(ros):
     assert s.steps == steps - 1, "every step but the settling one is paced"
     assert s.rate > 0 and s.max_error >= s.p99_error >= 0.0
     assert hw.sim.t <= wall + 0.01, "sim time does not run ahead of the wall clock"
+    periods = np.diff(stamps) / 0.002
+    assert abs(stamps[-1] - time.time()) < 5.0 and np.allclose(periods, np.round(periods), atol=1e-3), \
+        "stamps: the sim time counted from the system time at the scene's build"
     assert os.sched_getscheduler(0) == os.SCHED_OTHER, "the realtime priority ends with spin"
     ex.spin_once(timeout_sec=0.05)
     assert hw.steps == steps, "no steps outside spin"

@@ -155,6 +155,11 @@ class AdmittanceController:
         if plan is not None:
             self.load_plan(plan, t_start)
 
+    @property
+    def active(self) -> bool:
+        """True while the controller commands the robot (pre-squeeze to release)."""
+        return self.state in _ACTIVE
+
     # ----------------------------------------------------------------- commands from outside
     def load_plan(self, plan: Plan, t_start: float) -> None:
         """Load a plan whose s = 0 is executed at ``t_start``; re-arms an ABORTED controller.
@@ -232,7 +237,7 @@ class AdmittanceController:
         if self.ref is not None:
             self._t_last = t
         self._update_phase(t)
-        if self.state not in _ACTIVE:
+        if not self.active:
             return Command(np.zeros(6), self.state, self.reason, None)
         fault = self._fault(t, q, wrench_left, wrench_right, stamps)
         if fault:

@@ -13,9 +13,20 @@ driver that publishes the wrench the tool exerts on the environment (−1) to th
 convention, the environment on the tool (+1, docs/sim.md).
 
 Parameters: ``side`` ('left' | 'right'), ``scene_file`` ('' = shipped), ``gains_file``
-('' = shipped config/admittance.yaml), ``rate`` (Hz, 500), ``trigger`` ('timer' | 'joint_states':
-step on each joint-state message, for the lockstep simulator), ``wrench_sign`` (+1 | −1),
-``state_decimation`` (publish AdmittanceState every N-th step and on every state change; 1).
+('' = shipped config/admittance.yaml), ``rate`` (Hz, 500), ``trigger`` ('timer' | 'joint_states'),
+``watchdog`` (true), ``wrench_sign`` (+1 | −1), ``state_decimation`` (publish AdmittanceState every
+N-th step and on every state change; 1).
+
+``trigger: joint_states`` (recommended with hardware, and what the realtime simulator is run with) steps
+once per hardware cycle, when the joint state and both wrenches of one stamp are in (the UR driver's
+broadcasters and the fake hardware stamp them alike), on those stamps: the command answers the newest
+reading at once, and readings queued while this process was descheduled are taken in order, not
+mistaken for silence. Its ``watchdog`` (steady 5 ms timer) aborts to zero velocity when a stream has
+been silent for ``stale_timeout`` while the controller is active; it judges only when its own previous
+tick was on time. Set ``watchdog: false`` for the lockstep simulator, which waits for the controllers
+and pauses (its sim time is the only clock). ``trigger: timer`` steps on a ``rate`` timer of the node's
+clock with the newest inputs; there a stall of this process longer than ``stale_timeout`` reads as a
+stale input and aborts.
 
 The node is named ``admittance_node``; run two with distinct names (the demo uses
 ``admittance_left``/``admittance_right``: ``--ros-args -r __node:=admittance_left``, or ``name=`` in
@@ -28,12 +39,15 @@ do per 2 ms step").
 
 from __future__ import annotations
 
+import math
 import struct
+import time
 from collections.abc import Sequence
 
 import numpy as np
 from dual_grasp_msgs.msg import AdmittanceState, GraspPlan
 from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -49,6 +63,8 @@ from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+
+WATCHDOG_PERIOD = 0.005  # s, steady clock
 
 
 def _seconds(stamp) -> float:
@@ -67,6 +83,9 @@ class AdmittanceNode(Node):
         gains_file = self.declare_parameter("gains_file", "").value
         rate = float(self.declare_parameter("rate", 500.0).value)
         trigger = self.declare_parameter("trigger", "timer").value
+        watchdog = self.declare_parameter("watchdog", True).value
+        if not isinstance(watchdog, bool):
+            raise ConfigError("watchdog", f"must be true or false, got {watchdog!r}")
         self.wrench_sign = float(self.declare_parameter("wrench_sign", 1.0).value)
         self._decimation = int(self.declare_parameter("state_decimation", 1).value)
         if self._decimation < 1:
@@ -92,6 +111,8 @@ class AdmittanceNode(Node):
         self._wrench = {s: np.full(6, np.nan) for s in SIDES}
         self._t_w = {s: -np.inf for s in SIDES}
         self._t_stepped = -np.inf
+        self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
+        self._t_watch = -math.inf
         self.pub_cmd = self.create_publisher(Float64MultiArray, f"/{side}/forward_velocity_controller/commands", 10)
         self.pub_state = self.create_publisher(AdmittanceState, f"/{side}/admittance/state", 10)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
@@ -103,6 +124,8 @@ class AdmittanceNode(Node):
         self._step_on_joints = trigger == "joint_states"
         if not self._step_on_joints:
             self.create_timer(self.dt, self._on_timer)
+        elif watchdog:
+            self.create_timer(WATCHDOG_PERIOD, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._state = AdmittanceState()
         self._state.side = side
         self._state.header.frame_id = "world"
@@ -129,6 +152,7 @@ class AdmittanceNode(Node):
             self._q = np.array([pos[i] for i in idx]) if idx is not None else np.full(6, np.nan)
         except (ValueError, IndexError, struct.error, UnicodeDecodeError):
             t_ns, self._q = 0, np.full(6, np.nan)
+        self._rx["joint state"] = time.monotonic()
         if self._step_on_joints:  # lockstep: the simulator's stamps are the clock
             self._t_q = t_ns * 1e-9
             self._step_if_complete()
@@ -141,6 +165,7 @@ class AdmittanceNode(Node):
             self._wrench[side] = self.wrench_sign * np.array(w)
         except (ValueError, struct.error):
             t_ns, self._wrench[side] = 0, np.full(6, np.nan)
+        self._rx[f"{side} wrench"] = time.monotonic()
         if self._step_on_joints:
             self._t_w[side] = t_ns * 1e-9
             self._step_if_complete()
@@ -153,6 +178,23 @@ class AdmittanceNode(Node):
         if t != self._t_stepped and self._t_w["left"] == t and self._t_w["right"] == t:
             self._t_stepped = t
             self._on_timer(t)
+
+    def _on_watchdog(self) -> None:
+        """trigger joint_states: a stream silent for ``stale_timeout`` while active -> ABORTED, zero velocity.
+
+        Judged only when the previous tick was on time (≤ 2 periods ago): right after this process was
+        descheduled the readings are waiting in the queue, not missing."""
+        now = time.monotonic()
+        on_time = now - self._t_watch <= 2 * WATCHDOG_PERIOD
+        self._t_watch = now
+        if not on_time or not self.ctrl.active:
+            return
+        name, t_rx = min(self._rx.items(), key=lambda kv: kv[1])
+        silence = now - t_rx
+        limit = self.ctrl.gains.stale_timeout
+        if silence > limit:
+            self.ctrl.abort(f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)")
+            self._on_timer(self._t_stepped + now - max(self._rx.values()))  # zero velocity, ABORTED published
 
     def _on_timer(self, t: float | None = None) -> None:
         t = self._now() if t is None else t

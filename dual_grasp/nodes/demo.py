@@ -6,8 +6,9 @@ stamped with the execution start), ``fake_hardware_node`` (MuJoCo), two ``admitt
 ``rclpy.experimental.EventsExecutor``; with ``processes=True`` each runs as its console script
 and they talk over DDS (localhost). All take their parameters from one generated
 ``params.yaml`` (``--ros-args --params-file``), written into the run directory. MCAP log times are
-receive times in sim time (the recorder's clock follows ``/clock``; its topic discovery runs on a
-steady wall-clock timer, so it goes on while the sim clock stands still).
+receive times in the nodes' clock: sim time in lockstep (the recorder's clock follows ``/clock``; its
+topic discovery runs on a steady wall-clock timer, so it goes on while the sim clock stands still),
+the system time in realtime.
 
 Run: pre-squeeze (``presqueeze_time`` of the gains, support under the box), execution of the plan,
 ``hold`` s of hold; the recording is then finalised and the grasp released. Afterwards
@@ -16,9 +17,12 @@ directory (the analysis is that of ``dual-grasp analyze``). With ``video`` (in o
 simulator's qpos is kept every 1/``VIDEO_FPS`` s of sim time and, after the run, rendered offscreen to
 ``run.mp4`` (:mod:`dual_grasp.sim.render`; the control loop only pays for the copies).
 
-Lockstep: the controllers step on each joint-state message (``trigger: joint_states``) on the
-simulator's stamps; realtime: the fake hardware steps from its own thread on 2 ms wall-clock
-deadlines and the controllers on their 500 Hz timers on ``/clock``. In one process the executor
+The controllers step on each hardware reading (``trigger: joint_states``), on the simulator's stamps.
+Lockstep: every node on sim time. Realtime: every node on the system clock, as with the UR driver
+(``use_sim_time: false``); the fake hardware steps from its own thread on 2 ms wall-clock deadlines and
+stamps its readings with its sim time counted from the system time at which it built the scene; the
+controllers' silence watchdog is on; no node follows a 500 Hz ``/clock`` (a Python callback each: 10-25 %
+of a core per node, 100 % in a MultiThreadedExecutor, measured here). In one process the executor
 runs in C++ (``spin_until_future_complete``) until the fake hardware pauses itself at the end time;
 progress and signals are handled on a 0.1 s steady timer. AdmittanceState is published every
 ``state_decimation``-th step and on every state change (5 here: 100 Hz, the transitions exact).
@@ -54,7 +58,10 @@ if TYPE_CHECKING:
     from dual_grasp.sim.render import QposFrames, VideoInfo
 
 STATE_DECIMATION = 5
-START_MARGIN = 0.2  # s of sim time between the plan's arrival and the start of the pre-squeeze
+# s between the plan's stamping and the start of the pre-squeeze: sim time stands still until the
+# simulator is built in lockstep; in realtime the wall clock does not (plan transfer, 0.3 s to decode it
+# and to build the MuJoCo scene)
+START_MARGIN = {"lockstep": 0.2, "realtime": 1.0}
 VIDEO_FPS = 25.0  # frames per s of sim time (played back at real speed)
 
 
@@ -122,19 +129,21 @@ def _request_fields(opts: DemoOptions) -> dict[str, object]:
 def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
     """The run's params.yaml for every node (``--ros-args --params-file``)."""
     scene = str(opts.scene.resolve()) if opts.scene else ""
-    lockstep = not opts.realtime
+    lockstep = not opts.realtime  # lockstep: sim time everywhere; realtime: the system clock, as on the robots
     params = {
         "planner_node": {"scene_file": scene, "fp_mode": opts.fp_mode, "intervals": int(opts.intervals),
-                         "start_delay": start_delay, "use_sim_time": True},
+                         "start_delay": start_delay, "use_sim_time": lockstep},
         # in one process the controllers and the recorder share the stepping thread: no RT priority or
         # polling there (they would starve it); in a process of its own the node's defaults apply
         "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene,
                                **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
-        # lockstep: the controllers run on the simulator's stamps, no /clock subscription needed
-        **{f"admittance_{side}": {"side": side, "scene_file": scene, "trigger": "joint_states" if lockstep else "timer",
-                                  "use_sim_time": not lockstep, "state_decimation": STATE_DECIMATION}
+        # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
+        # silence watchdog is for separate processes: the lockstep simulator waits for them, and in one
+        # process the demo pauses the simulator to close the recording
+        **{f"admittance_{side}": {"side": side, "scene_file": scene, "trigger": "joint_states",
+                                  "watchdog": opts.realtime and opts.processes, "state_decimation": STATE_DECIMATION}
            for side in SIDES},
-        "recorder": {"output": str(bag.resolve()), "use_sim_time": True},
+        "recorder": {"output": str(bag.resolve()), "use_sim_time": lockstep},
     }
     f = opts.out / "params.yaml"
     f.write_text(yaml.safe_dump({k: {"ros__parameters": v} for k, v in params.items()}, sort_keys=False),
@@ -143,17 +152,19 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
 
 
 class Progress:
-    """A plain-text progress bar on stderr, driven by sim time."""
+    """A plain-text progress bar on stderr, driven by the run's clock from ``t_zero`` to ``t_end`` (s)."""
 
-    def __init__(self, t_end: float, width: int = 30) -> None:
-        self.t_end = t_end
+    def __init__(self, t_zero: float, t_end: float, width: int = 30) -> None:
+        self.t_zero = t_zero
+        self.t_end = t_end - t_zero
         self.width = width
         self.tty = sys.stderr.isatty()
         self._shown = -1
         self._t0 = time.perf_counter()
 
-    def update(self, t: float, phase: str) -> None:
-        """Redraw for sim time t (s); without a terminal, one line per 10 %."""
+    def update(self, clock: float, phase: str) -> None:
+        """Redraw for the clock reading ``clock`` (s); without a terminal, one line per 10 %."""
+        t = clock - self.t_zero
         frac = min(max(t / self.t_end, 0.0), 1.0)
         step = int(frac * (100 if self.tty else 10))
         if step == self._shown:
@@ -234,8 +245,8 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
             ex.spin_once(timeout_sec=0.1)
         res.plan_wall = time.perf_counter() - t0
         plan, t_start = _accept_plan(future.result(), res)
-        t_end = t_start + plan.t_e + opts.hold
-        bar = Progress(t_end)
+        t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
+        bar = Progress(t_zero, t_end)
         if frames is not None:
             hw.on_step = lambda sim: frames.sample(sim.data)
         # The executor loops in C++ until the simulator has paused itself at t_end (True) or a signal
@@ -246,7 +257,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
 
         def tick() -> None:
             if hw.sim is not None:
-                bar.update(hw.sim.t, _phase(hw.sim.t, t_start, plan.t_e))
+                bar.update(hw.stamp, _phase(hw.stamp, t_start, plan.t_e))
             if stop.is_set() and not finished.done():
                 finished.set_result(False)
 
@@ -260,7 +271,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         interrupted = not finished.result()
         bar.done()
         res.exec_wall = time.perf_counter() - t0
-        res.sim_time = hw.sim.t if hw.sim is not None else 0.0
+        res.sim_time = hw.stamp - t_zero if hw.sim is not None else 0.0
         if interrupted:  # zero velocity from both controllers, recorded, before the file is closed
             for c in ctrls:
                 c.ctrl.abort("interrupted by the user")
@@ -282,12 +293,12 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         if interrupted:
             raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
         # release the grasp (not recorded: the box is let go)
-        t_rel = hw.sim.t
+        t_rel = hw.stamp
         for c in ctrls:
             c.ctrl.release(t_rel)
         hw.resume()
         release_time = load_gains().release_time
-        hw.spin(ex, until=lambda: hw.sim.t >= t_rel + release_time + 0.05 or stop.is_set())
+        hw.spin(ex, until=lambda: hw.stamp >= t_rel + release_time + 0.05 or stop.is_set())
         return plan
     finally:
         for n in nodes:
@@ -349,19 +360,22 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
     from dual_grasp_msgs.srv import PlanGrasp
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
-    from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray
 
-    from dual_grasp.nodes import cdr
     from dual_grasp.nodes.planner_node import SERVICE
 
     procs = _Processes(params, opts.out / "logs")
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("demo")
     try:
+        # the run's clock from the controllers' states (100 Hz), not /clock (500 Python callbacks a second)
         clock = [0.0]
-        node.create_subscription(Clock, "/clock", lambda b: clock.__setitem__(0, cdr.decode_clock(b) * 1e-9), 10,
-                                 raw=True)
+
+        def on_state(m: AdmittanceState) -> None:
+            clock[0] = max(clock[0], m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+
+        for s in SIDES:
+            node.create_subscription(AdmittanceState, f"/{s}/admittance/state", on_state, 10)
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         client = node.create_client(PlanGrasp, SERVICE)
@@ -387,13 +401,9 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
         wait(future.done, "the planner", 600.0)
         res.plan_wall = time.perf_counter() - t0
         plan, t_start = _accept_plan(future.result(), res)
-        t_end = t_start + plan.t_e + opts.hold
-        bar = Progress(t_end)
+        t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
+        bar = Progress(t_zero, t_end)
         t0 = time.perf_counter()
-        states: dict[str, str] = {}
-        for s in SIDES:
-            node.create_subscription(AdmittanceState, f"/{s}/admittance/state",
-                                     lambda m, s=s: states.__setitem__(s, m.state_name), 10)
         interrupted = False
         try:
             def progressed() -> bool:
@@ -405,7 +415,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
             interrupted = True
         bar.done()
         res.exec_wall = time.perf_counter() - t0
-        res.sim_time = clock[0]
+        res.sim_time = clock[0] - t_zero
         if interrupted:  # controllers off, then zero velocity to both arms, recorded
             procs.stop(["admittance_left", "admittance_right"])
             pubs = [node.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)
@@ -454,7 +464,7 @@ def run_demo(opts: DemoOptions) -> DemoResult:
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap")
     for stale in (res.bag, res.plan_file, opts.out / "run.mp4"):
         stale.unlink(missing_ok=True)
-    start_delay = load_gains().presqueeze_time + START_MARGIN
+    start_delay = load_gains().presqueeze_time + START_MARGIN["realtime" if opts.realtime else "lockstep"]
     params = write_params(opts, res.bag, start_delay)
     frames = None
     if opts.video:

@@ -1,7 +1,7 @@
 """fake_hardware_node: the MuJoCo simulator (dual_grasp.sim) behind the UR ROS 2 driver topics.
 
 On the first ``/dual_grasp/plan`` it builds the scene with the arms at the plan's q(0) and the box
-on its support at the plan's start pose; the support is removed when the sim clock reaches the
+on its support at the plan's start pose; the support is removed when the node's clock reaches the
 plan's stamp (s = 0, i.e. after the controllers' pre-squeeze). Every 2 ms step it publishes
 ``/clock``, ``/<side>/joint_states``, ``/<side>/force_torque_sensor_broadcaster/wrench`` (UR-driver
 convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/contact_wrench``
@@ -13,7 +13,15 @@ codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "Wha
 
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
 answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);
-``realtime`` — :meth:`FakeHardwareNode.spin` owns the executor's thread: it takes messages while it
+the stamps and ``/clock`` are the sim time.
+``realtime`` — on the system clock, like the UR driver: the stamps (and ``/clock``) are the sim time
+counted from the system time at which the scene was built, so the other nodes run with
+``use_sim_time:=false`` as on the robots, and nobody has to follow a 500 Hz ``/clock``. Counting sim
+time rather than reading the system time keeps the stamps true to the physics when a step comes late
+(the plan reference of controllers stepping on these stamps then waits for the arms, instead of
+running ahead of them by the lateness: 6-11 mm of slip across processes when stamped with the system
+time); they fall behind the system time by the accumulated lateness (``late`` in the period statistics).
+:meth:`FakeHardwareNode.spin` owns the executor's thread: it takes messages while it
 waits for each absolute 2 ms wall-clock deadline (:class:`dual_grasp.sim.pacing.Pacer`, polling the last
 ``spin_wait`` s instead of sleeping) and steps with the latest commands at the deadline, at SCHED_FIFO
 priority ``realtime_priority`` where the OS allows it. One thread, so a step never waits for the GIL
@@ -29,6 +37,7 @@ from __future__ import annotations
 import contextlib
 import os
 import struct
+import time
 from collections.abc import Callable, Iterator, Sequence
 
 import mujoco
@@ -77,6 +86,7 @@ class FakeHardwareNode(Node):
         if isinstance(spin, bool) or not isinstance(spin, float | int) or not 0 <= spin <= PERIOD:
             raise ConfigError("spin_wait", f"must be a number of seconds in [0, {PERIOD}], got {spin!r}")
         self.sim: Simulator | None = None
+        self._t0 = 0.0  # s, the clock at sim time 0
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
         self._answered = {s: False for s in SIDES}
@@ -99,7 +109,8 @@ class FakeHardwareNode(Node):
         self._pacer = Pacer(PERIOD, spin=float(spin))
         if self.mode == "lockstep":
             self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
-        self.pub_clock.publish(cdr.encode_clock(0, 0))
+        self.stamp = self._now()  # s, clock of the last published readings (sim time or system time)
+        self.pub_clock.publish(cdr.encode_clock(*cdr.split_ns(round(self.stamp * 1e9))))
         self.steps = 0  # physics steps taken
         self.published = 0  # readings published (one message on each of the 8 topics; /clock has one more)
         self.resent = 0  # joint states + F/T wrenches re-sent by the lockstep watchdog
@@ -107,6 +118,13 @@ class FakeHardwareNode(Node):
         self.paused = False  # hold the sim still (lockstep: answers are kept; :meth:`resume` steps)
         self.on_step: Callable[[Simulator], None] | None = None  # called after every step (e.g. video frames)
         self._pause_at: tuple[float, Future] | None = None
+
+    def _now(self) -> float:
+        """s, this node's clock: the sim time; in realtime counted from the system time at which the
+        scene was built (before: the system time), so stamps follow the physics even after a late step."""
+        if self.sim is None:
+            return time.time() if self.mode == "realtime" else 0.0
+        return self._t0 + self.sim.t
 
     def _on_plan(self, msg: GraspPlan) -> None:
         if self.sim is not None:
@@ -121,6 +139,7 @@ class FakeHardwareNode(Node):
         box[:3, :3] = rot_xyz(smp.theta[0])
         box[:3, 3] = smp.r[0]
         self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
+        self._t0 = time.time() if self.mode == "realtime" else 0.0
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.get_logger().info(f"scene built for {plan.motion!r}; support removed at t = {self.t_release:.3f} s")
         # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
@@ -172,8 +191,8 @@ class FakeHardwareNode(Node):
         return self._pacer.stats.summary()
 
     def pause_at(self, t: float) -> Future:
-        """Pause (as :attr:`paused`) after the first step that reaches sim time ``t``; the returned
-        future is done then, with the sim time."""
+        """Pause (as :attr:`paused`) after the first step stamped ``t`` (s, this node's clock) or later;
+        the returned future is done then, with that stamp."""
         future = Future()
         self._pause_at = (t, future)
         return future
@@ -208,19 +227,21 @@ class FakeHardwareNode(Node):
             return
         for s in SIDES:
             self._answered[s] = False
-        if self.sim.supported and self.sim.t >= self.t_release:
+        if self.sim.supported and self._now() >= self.t_release:
             self.sim.release_support()
         self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
         self.steps += 1
         if self.on_step is not None:
             self.on_step(self.sim)
-        if self._pause_at is not None and self.sim.t >= self._pause_at[0]:
+        if self._pause_at is not None and self.stamp >= self._pause_at[0]:
             self.paused = True
-            self._pause_at[1].set_result(self.sim.t)
+            self._pause_at[1].set_result(self.stamp)
             self._pause_at = None
 
     def _publish(self, r: Readings, inputs_only: bool = False) -> None:
-        sec, nsec = cdr.split_ns(round(r.t * 1e9))
+        if not inputs_only:  # a re-send keeps the stamp of the readings it repeats
+            self.stamp = self._now()
+        sec, nsec = cdr.split_ns(round(self.stamp * 1e9))
         if inputs_only:
             self.resent += 1
         else:

@@ -119,7 +119,7 @@ def bench_lockstep(sim_seconds: float = 6.0) -> None:
         rclpy.try_shutdown()
 
 
-def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
+def bench_realtime(seconds: float = 6.0, runs: int = 3, extra: tuple[str, ...] = ()) -> None:
     """fake_hardware_node (realtime) as its console script, both controllers in this process; the node
     reports its own step-loop period statistics on shutdown ("realtime loop: ..." in its log)."""
     import signal
@@ -134,7 +134,7 @@ def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
         os.environ["ROS_DOMAIN_ID"] = str((domain + k) % 200 + 1)
         with tempfile.TemporaryFile("w+") as log:
             hw_proc = subprocess.Popen([str(Path(sys.executable).parent / "fake_hardware_node"), "--ros-args",
-                                        "-p", "mode:=realtime"], stdout=log, stderr=subprocess.STDOUT)
+                                        "-p", "mode:=realtime", *extra], stdout=log, stderr=subprocess.STDOUT)
             rclpy.init()
             try:
                 _, nodes = _nodes("realtime", with_hardware=False)
@@ -165,6 +165,33 @@ def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
           f"(target <= 0.6 ms); load average {os.getloadavg()[0]:.2f}")
 
 
+def bench_realtime_processes(motion: str, runs: int) -> None:
+    """``dual-grasp demo --realtime --processes``: every node its console script, on the system clock, as
+    with the robots; does the box stay put, how well the forces track, and the simulator's period."""
+    rows = []
+    for k in range(runs):
+        with tempfile.TemporaryDirectory() as d:
+            out = subprocess.run([sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", motion, "--out", d,
+                                  "--realtime", "--processes"], capture_output=True, text=True, check=True).stdout
+            log = (Path(d) / "logs" / "fake_hardware_node.log").read_text(encoding="utf-8")
+            report = (Path(d) / "report.md").read_text(encoding="utf-8")
+            why = re.findall(r"^\| ([-\d.]+) \| (\w+) \| ABORTED \| (.*) \|$", report, re.M)
+        palms = re.findall(r"^\s+(left|right)\s+([-+\d.]+)\s+([-+\d.]+)\s+([\d.]+)\s+([\d.]+)", out, re.M)
+        aborts = int(re.search(r"controller aborts: (\d+)", out).group(1))
+        p99 = float(re.search(r"realtime loop: .*p99 ([\d.]+) ms", log).group(1))
+        row = {"slip_mm": max(float(p[3]) for p in palms), "slip_deg": max(float(p[4]) for p in palms),
+               "eps_med": max(abs(float(p[2])) for p in palms), "eps_max": max(abs(float(p[1])) for p in palms),
+               "aborts": aborts, "p99": p99}
+        rows.append(row)
+        print(f"  run {k + 1}: palm-to-box {row['slip_mm']:.2f} mm / {row['slip_deg']:.2f} deg, |eps_med| "
+              f"{row['eps_med']:.2f} %, |eps_max| {row['eps_max']:.1f} %, aborts {aborts}, simulator p99 {p99:.3f} ms"
+              + "".join(f"; {side} aborted at t = {t} s: {reason}" for t, side, reason in why), flush=True)
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    print(f"demo {motion} --realtime --processes: median palm-to-box {med['slip_mm']:.2f} mm / {med['slip_deg']:.2f} "
+          f"deg, |eps_med| {med['eps_med']:.2f} %, |eps_max| {med['eps_max']:.1f} %, "
+          f"aborts {sum(r['aborts'] for r in rows)} in {runs} runs, simulator p99 period error {med['p99']:.3f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3, help="demo runs for the median wall time")
@@ -172,7 +199,8 @@ def main() -> None:
     args = ap.parse_args()
     print(f"machine: {machine()}")
     bench_lockstep()
-    bench_realtime()
+    bench_realtime(runs=5)
+    bench_realtime_processes(args.motion, args.runs)
     bench_counts(args.motion)
     bench_demo(args.motion, args.runs)
 

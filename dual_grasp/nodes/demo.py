@@ -312,11 +312,31 @@ def _script(name: str) -> str:
     return str(exe) if exe.exists() else name
 
 
-class _Processes:
-    """The node console scripts as child processes (own sessions: the demo orders their shutdown)."""
+# realtime: the simulator and the controllers at SCHED_FIFO, every thread of theirs (DDS's receive threads
+# included, so they are set before the process starts them). Measured: with only the stepping threads
+# raised, the controllers' DDS threads starved and readings came 22-24 ms late (watchdog aborts in
+# all 4 runs); with whole processes raised, in 1 of 8 (docs/sim.md, "Across processes")
+RT_PRIORITY = {"fake_hardware_node": 50, "admittance_left": 40, "admittance_right": 40}
 
-    def __init__(self, params: FsPath, logdir: FsPath) -> None:
+
+def _fifo_permitted() -> bool:
+    """Whether this process may use SCHED_FIFO (tried on this thread, then put back)."""
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except OSError:
+        return False
+    os.sched_setscheduler(0, policy, param)
+    return True
+
+
+class _Processes:
+    """The node console scripts as child processes (own sessions: the demo orders their shutdown);
+    those in ``priorities`` start at that SCHED_FIFO priority."""
+
+    def __init__(self, params: FsPath, logdir: FsPath, priorities: dict[str, int] | None = None) -> None:
         logdir.mkdir(parents=True, exist_ok=True)
+        priorities = priorities or {}
         self.procs: dict[str, subprocess.Popen] = {}
         self._logs = []
         for name, extra in (("recorder_node", []), ("fake_hardware_node", []),
@@ -326,8 +346,11 @@ class _Processes:
             script = "admittance_node" if name.startswith("admittance") else name
             log = open(logdir / f"{name}.log", "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()
             self._logs.append(log)
+            prio = priorities.get(name)
+            fifo = None if prio is None else lambda p=prio: os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(p))
             self.procs[name] = subprocess.Popen([_script(script), "--ros-args", "--params-file", str(params), *extra],
-                                                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+                                                stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                                                preexec_fn=fifo)  # noqa: PLW1509 - before any thread of ours
 
     def check(self) -> None:
         """Raise if a node exited early."""
@@ -364,7 +387,15 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
 
     from dual_grasp.nodes.planner_node import SERVICE
 
-    procs = _Processes(params, opts.out / "logs")
+    priorities = {}
+    if opts.realtime:
+        if _fifo_permitted():
+            priorities = RT_PRIORITY
+        else:
+            print("warning: SCHED_FIFO is not permitted here; the simulator and the controllers run at normal "
+                  "priority and may see 20 ms gaps on a loaded machine (grant rtprio in /etc/security/limits.conf)",
+                  file=sys.stderr)
+    procs = _Processes(params, opts.out / "logs", priorities)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("demo")
     try:

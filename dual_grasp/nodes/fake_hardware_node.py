@@ -29,7 +29,7 @@ held by a preempted executor thread. Its period statistics are logged when the n
 (:attr:`FakeHardwareNode.period_summary`). Run it in a process of its own (the demo's ``--processes``):
 controllers sharing its thread delay its steps.
 Parameters: ``mode``, ``scene_file`` ('' = shipped), ``realtime_priority`` (1-99, 0 = normal
-scheduling; default 50), ``spin_wait`` (s, default 0.0013).
+scheduling; default 50), ``spin_wait`` (s, default 0.0005).
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ class FakeHardwareNode(Node):
         if isinstance(self.realtime_priority, bool) or self.realtime_priority not in range(100):
             raise ConfigError("realtime_priority", f"must be an integer in [0, 99] (0: normal scheduling), got "
                                                    f"{self.realtime_priority!r}")
-        spin = self.declare_parameter("spin_wait", 0.0013).value
+        spin = self.declare_parameter("spin_wait", 0.0005).value
         if isinstance(spin, bool) or not isinstance(spin, float | int) or not 0 <= spin <= PERIOD:
             raise ConfigError("spin_wait", f"must be a number of seconds in [0, {PERIOD}], got {spin!r}")
         self.sim: Simulator | None = None

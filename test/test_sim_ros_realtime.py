@@ -5,7 +5,11 @@ the demo waits on)."""
 from __future__ import annotations
 
 import os
+import struct
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +26,7 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from dual_grasp.errors import ConfigError  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.nodes.convert import plan_to_msg  # noqa: E402
 from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode  # noqa: E402
@@ -34,6 +39,31 @@ def ros():
     rclpy.init()
     yield
     rclpy.try_shutdown()
+
+
+def _cpu_dma_latency() -> int | None:
+    """The kernel's effective CPU latency request (µs), None where it cannot be read."""
+    try:
+        with open("/dev/cpu_dma_latency", "rb") as f:
+            return struct.unpack("i", f.read(4))[0]
+    except OSError:
+        return None
+
+
+@pytest.mark.parametrize(("name", "value"), [("spin_wait", 0.01), ("realtime_priority", 120),
+                                             ("cpu_dma_latency", -5)])
+def test_bad_realtime_parameters_name_the_field(ros, name, value):
+    with pytest.raises(ConfigError, match=f"^{name}: must be"):
+        FakeHardwareNode([Parameter("mode", value="realtime"), Parameter(name, value=value)])
+
+
+def test_a_parameter_of_the_wrong_type_is_one_line_and_exit_2():
+    exe = Path(sys.executable).with_name("fake_hardware_node")
+    proc = subprocess.run([str(exe), "--ros-args", "-p", "mode:=realtime", "-p", "cpu_dma_latency:=1.5"],
+                          capture_output=True, text=True, timeout=60, env=os.environ.copy())
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, lines
+    assert "cpu_dma_latency" in lines[0] and "expecting type 'INTEGER'" in lines[0], lines
 
 
 def _rig(mode: str):
@@ -56,10 +86,13 @@ def test_realtime_paces_its_steps_in_spin_and_reports_its_periods(ros):
     deadline = time.monotonic() + 30.0
     t0 = None
 
+    latency: list[int] = []
+
     def enough() -> bool:
         nonlocal t0
         if hw.sim is not None and t0 is None:
             t0 = time.monotonic()
+            latency.append(_cpu_dma_latency())
         return len(stamps) >= 100 or time.monotonic() > deadline
 
     hw.spin(ex, until=enough)  # the probe's subscription is served while the node waits
@@ -75,6 +108,8 @@ def test_realtime_paces_its_steps_in_spin_and_reports_its_periods(ros):
     assert abs(stamps[-1] - time.time()) < 5.0 and np.allclose(periods, np.round(periods), atol=1e-3), \
         "stamps: the sim time counted from the system time at the scene's build"
     assert os.sched_getscheduler(0) == os.SCHED_OTHER, "the realtime priority ends with spin"
+    if latency[0] is not None:  # the CPU latency request is held while stepping, and dropped after
+        assert latency[0] == 0 and _cpu_dma_latency() != 0
     ex.spin_once(timeout_sec=0.05)
     assert hw.steps == steps, "no steps outside spin"
     for n in (hw, probe):

@@ -18,6 +18,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
@@ -55,7 +56,7 @@ def run_node(
     -------
     int
         0 after a normal shutdown (SIGINT, SIGTERM, context shut down), 2 after a
-        DualGraspError.
+        DualGraspError or a parameter of the wrong type.
     """
     # The graph is open by default (issue 7 row 12): discovery stays on this machine unless the
     # user chose otherwise. rmw reads it when the context starts, so set it before rclpy.init.
@@ -73,7 +74,7 @@ def run_node(
             spinner.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except DualGraspError as exc:
+    except (DualGraspError, InvalidParameterTypeException) as exc:  # a -p of the wrong type: rclpy's line names it
         logger = node.get_logger() if node is not None else get_logger(name)
         logger.error(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         return EXIT_USER_ERROR

@@ -24,12 +24,16 @@ time); they fall behind the system time by the accumulated lateness (``late`` in
 :meth:`FakeHardwareNode.spin` owns the executor's thread: it takes messages while it
 waits for each absolute 2 ms wall-clock deadline (:class:`dual_grasp.sim.pacing.Pacer`, polling the last
 ``spin_wait`` s instead of sleeping) and steps with the latest commands at the deadline, at SCHED_FIFO
-priority ``realtime_priority`` where the OS allows it. One thread, so a step never waits for the GIL
-held by a preempted executor thread. Its period statistics are logged when the node is destroyed
-(:attr:`FakeHardwareNode.period_summary`). Run it in a process of its own (the demo's ``--processes``):
-controllers sharing its thread delay its steps.
+priority ``realtime_priority`` where the OS allows it, holding ``/dev/cpu_dma_latency`` at
+``cpu_dma_latency`` µs meanwhile (as cyclictest does): at 0 the idle CPUs poll instead of halting, so
+a wake-up is not left to the hypervisor (a 0.5 ms sleep overshoots by p99 90 µs instead of 540 µs on
+this VM). One thread, so a step never waits for the GIL held by a preempted executor thread. Its
+period statistics are logged when the node is destroyed (:attr:`FakeHardwareNode.period_summary`).
+Run it in a process of its own (the demo's ``--processes``): controllers sharing its thread delay its
+steps.
 Parameters: ``mode``, ``scene_file`` ('' = shipped), ``realtime_priority`` (1-99, 0 = normal
-scheduling; default 50), ``spin_wait`` (s, default 0.0005).
+scheduling; default 50), ``spin_wait`` (s, default 0.0002), ``cpu_dma_latency`` (µs, default 0; −1 = leave
+the system's setting).
 """
 
 from __future__ import annotations
@@ -82,9 +86,14 @@ class FakeHardwareNode(Node):
         if isinstance(self.realtime_priority, bool) or self.realtime_priority not in range(100):
             raise ConfigError("realtime_priority", f"must be an integer in [0, 99] (0: normal scheduling), got "
                                                    f"{self.realtime_priority!r}")
-        spin = self.declare_parameter("spin_wait", 0.0005).value
+        spin = self.declare_parameter("spin_wait", 0.0002).value
         if isinstance(spin, bool) or not isinstance(spin, float | int) or not 0 <= spin <= PERIOD:
             raise ConfigError("spin_wait", f"must be a number of seconds in [0, {PERIOD}], got {spin!r}")
+        self.cpu_dma_latency = self.declare_parameter("cpu_dma_latency", 0).value
+        if isinstance(self.cpu_dma_latency, bool) or not isinstance(self.cpu_dma_latency, int) or \
+                self.cpu_dma_latency < -1:
+            raise ConfigError("cpu_dma_latency", f"must be an integer number of µs >= 0, or -1 to leave the "
+                                                 f"system's setting; got {self.cpu_dma_latency!r}")
         self.sim: Simulator | None = None
         self._t0 = 0.0  # s, the clock at sim time 0
         self.t_release = np.inf
@@ -151,14 +160,15 @@ class FakeHardwareNode(Node):
 
         Lockstep: the executor alone (steps happen in the command callbacks). Realtime: messages are
         taken while waiting for each deadline and the step runs at it, in this thread, raised to
-        SCHED_FIFO ``realtime_priority`` for the duration (a warning if the OS refuses).
+        SCHED_FIFO ``realtime_priority`` and with the CPU latency request held for the duration (a
+        warning if the OS refuses either).
         """
         done = until or (lambda: not self.context.ok())
         if self.mode == "lockstep":
             while not done():
                 executor.spin_once(timeout_sec=0.1)
             return
-        with self._realtime_priority():
+        with self._realtime_priority(), self._cpu_latency():
             while not done():
                 if self.sim is None or self.paused:
                     executor.spin_once(timeout_sec=0.05)
@@ -184,6 +194,28 @@ class FakeHardwareNode(Node):
         finally:
             if raised:
                 os.sched_setscheduler(0, policy, param)
+
+    @contextlib.contextmanager
+    def _cpu_latency(self) -> Iterator[None]:
+        """``cpu_dma_latency`` µs written to /dev/cpu_dma_latency while inside (the kernel keeps the
+        request while the file is open, and drops it when it is closed, also if the process dies)."""
+        fd = None
+        if self.cpu_dma_latency >= 0:
+            try:
+                fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+                os.write(fd, struct.pack("i", self.cpu_dma_latency))
+            except OSError as exc:
+                if fd is not None:
+                    os.close(fd)
+                    fd = None
+                self.get_logger().warning(f"cpu_dma_latency {self.cpu_dma_latency}: /dev/cpu_dma_latency refused "
+                                          f"({exc}); wake-ups are left to the CPU's idle states "
+                                          "(or set cpu_dma_latency:=-1)")
+        try:
+            yield
+        finally:
+            if fd is not None:
+                os.close(fd)
 
     @property
     def period_summary(self) -> PeriodSummary:

@@ -262,7 +262,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
                 finished.set_result(False)
 
         ticker = client_node.create_timer(0.1, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        t0 = time.perf_counter()
+        t0, clock0 = time.perf_counter(), hw.sim_clock()
         if opts.realtime:
             hw.spin(ex, until=finished.done)  # the paced steps take the executor's thread
         else:
@@ -271,7 +271,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         interrupted = not finished.result()
         bar.done()
         res.exec_wall = time.perf_counter() - t0
-        res.sim_time = hw.stamp - t_zero if hw.sim is not None else 0.0
+        res.sim_time = hw.stamp - clock0 if hw.sim is not None else 0.0
         if interrupted:  # zero velocity from both controllers, recorded, before the file is closed
             for c in ctrls:
                 c.ctrl.abort("interrupted by the user")

@@ -118,7 +118,7 @@ class FakeHardwareNode(Node):
         self._pacer = Pacer(PERIOD, spin=float(spin))
         if self.mode == "lockstep":
             self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
-        self.stamp = self._now()  # s, clock of the last published readings (sim time or system time)
+        self.stamp = self.sim_clock()  # s, clock of the last published readings (sim time or system time)
         self.pub_clock.publish(cdr.encode_clock(*cdr.split_ns(round(self.stamp * 1e9))))
         self.steps = 0  # physics steps taken
         self.published = 0  # readings published (one message on each of the 8 topics; /clock has one more)
@@ -128,7 +128,7 @@ class FakeHardwareNode(Node):
         self.on_step: Callable[[Simulator], None] | None = None  # called after every step (e.g. video frames)
         self._pause_at: tuple[float, Future] | None = None
 
-    def _now(self) -> float:
+    def sim_clock(self) -> float:
         """s, this node's clock: the sim time; in realtime counted from the system time at which the
         scene was built (before: the system time), so stamps follow the physics even after a late step."""
         if self.sim is None:
@@ -259,7 +259,7 @@ class FakeHardwareNode(Node):
             return
         for s in SIDES:
             self._answered[s] = False
-        if self.sim.supported and self._now() >= self.t_release:
+        if self.sim.supported and self.sim_clock() >= self.t_release:
             self.sim.release_support()
         self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
         self.steps += 1
@@ -272,7 +272,7 @@ class FakeHardwareNode(Node):
 
     def _publish(self, r: Readings, inputs_only: bool = False) -> None:
         if not inputs_only:  # a re-send keeps the stamp of the readings it repeats
-            self.stamp = self._now()
+            self.stamp = self.sim_clock()
         sec, nsec = cdr.split_ns(round(self.stamp * 1e9))
         if inputs_only:
             self.resent += 1

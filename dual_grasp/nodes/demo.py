@@ -319,11 +319,11 @@ def _script(name: str) -> str:
 RT_PRIORITY = {"fake_hardware_node": 50, "admittance_left": 40, "admittance_right": 40}
 
 
-def _fifo_permitted() -> bool:
-    """Whether this process may use SCHED_FIFO (tried on this thread, then put back)."""
+def _fifo_permitted(priority: int) -> bool:
+    """Whether this process may use SCHED_FIFO at ``priority`` (tried on this thread, then put back)."""
     policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except OSError:
         return False
     os.sched_setscheduler(0, policy, param)
@@ -389,7 +389,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
 
     priorities = {}
     if opts.realtime:
-        if _fifo_permitted():
+        if _fifo_permitted(max(RT_PRIORITY.values())):
             priorities = RT_PRIORITY
         else:
             print("warning: SCHED_FIFO is not permitted here; the simulator and the controllers run at normal "

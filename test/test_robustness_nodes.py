@@ -179,7 +179,7 @@ class ControllerRig:
     """One admittance_node (left) and a probe publishing plans, joint states and both wrenches."""
 
     def __init__(self, params: list[Parameter]) -> None:
-        self.ctrl = AdmittanceNode([Parameter("side", value="left"), *params])
+        self.ctrl = AdmittanceNode([Parameter("side", value="left"), *params], name="admittance_left")
         self.probe = Node("robustness_probe")
         self.states: list[AdmittanceState] = []
         self.probe.create_subscription(AdmittanceState, "/left/admittance/state", self.states.append, 10)

@@ -37,8 +37,10 @@ def test_lockstep_nodes_hold_the_box(tmp_path):
     plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=0.2)
     rclpy.init()
     try:
+        # lockstep: the simulator waits for the controllers, so no silence watchdog
         ctrls = [AdmittanceNode([Parameter("side", value=side), Parameter("trigger", value="joint_states"),
-                                 Parameter("use_sim_time", value=True), Parameter("gains_file", value=str(gains_file))])
+                                 Parameter("watchdog", value=False), Parameter("use_sim_time", value=True),
+                                 Parameter("gains_file", value=str(gains_file))], name=f"admittance_{side}")
                  for side in ("left", "right")]
         hw = FakeHardwareNode([Parameter("mode", value="lockstep")])
         probe = Node("lockstep_probe")

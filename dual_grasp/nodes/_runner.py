@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
@@ -27,6 +28,24 @@ from dual_grasp.errors import DualGraspError
 
 EXIT_OK = 0
 EXIT_USER_ERROR = 2
+
+
+@contextmanager
+def sched_fifo(priority: int) -> Iterator[OSError | None]:
+    """This thread at SCHED_FIFO ``priority`` while inside, then the policy it had.
+
+    Yields None when raised, or the OSError with which the OS refused (the thread stays as it was).
+    """
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        yield exc
+        return
+    try:
+        yield None
+    finally:
+        os.sched_setscheduler(0, policy, param)
 
 
 def run_node(

@@ -319,17 +319,6 @@ def _script(name: str) -> str:
 RT_PRIORITY = {"fake_hardware_node": 50, "admittance_left": 40, "admittance_right": 40}
 
 
-def _fifo_permitted(priority: int) -> bool:
-    """Whether this process may use SCHED_FIFO at ``priority`` (tried on this thread, then put back)."""
-    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except OSError:
-        return False
-    os.sched_setscheduler(0, policy, param)
-    return True
-
-
 class _Processes:
     """The node console scripts as child processes (own sessions: the demo orders their shutdown);
     those in ``priorities`` start at that SCHED_FIFO priority."""
@@ -385,11 +374,14 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64MultiArray
 
+    from dual_grasp.nodes._runner import sched_fifo
     from dual_grasp.nodes.planner_node import SERVICE
 
     priorities = {}
     if opts.realtime:
-        if _fifo_permitted(max(RT_PRIORITY.values())):
+        with sched_fifo(max(RT_PRIORITY.values())) as refused:  # tried on this thread, then put back
+            pass
+        if refused is None:
             priorities = RT_PRIORITY
         else:
             print("warning: SCHED_FIFO is not permitted here; the simulator and the controllers run at normal "

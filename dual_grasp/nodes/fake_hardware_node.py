@@ -12,7 +12,7 @@ The 500 Hz topics are published as serialized bytes and the commands subscribed 
 codecs of :mod:`dual_grasp.nodes.cdr` (no per-step message objects; README, "What the nodes do per 2 ms step").
 
 Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both controllers have
-answered the last readings (run the controllers with ``use_sim_time:=true trigger:=joint_states``);
+answered the last readings (run the controllers with ``trigger:=joint_states watchdog:=false``);
 the stamps and ``/clock`` are the sim time.
 ``realtime`` — on the system clock, like the UR driver: the stamps (and ``/clock``) are the sim time
 counted from the system time at which the scene was built, so the other nodes run with
@@ -63,7 +63,7 @@ from dual_grasp.model.kinematics import UR10E_DH
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
-from dual_grasp.nodes._runner import run_node
+from dual_grasp.nodes._runner import run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
@@ -178,22 +178,16 @@ class FakeHardwareNode(Node):
 
     @contextlib.contextmanager
     def _realtime_priority(self) -> Iterator[None]:
-        """SCHED_FIFO at ``realtime_priority`` for this thread while inside, then the policy it had."""
-        policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
-        raised = False
-        if self.realtime_priority:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
-                raised = True
-            except OSError as exc:
-                self.get_logger().warning(f"realtime_priority {self.realtime_priority}: SCHED_FIFO refused ({exc}); "
-                                          "stepping at normal priority (grant rtprio in /etc/security/limits.conf, "
-                                          "or set realtime_priority:=0)")
-        try:
+        """SCHED_FIFO at ``realtime_priority`` for this thread while inside (0: as it is)."""
+        if not self.realtime_priority:
             yield
-        finally:
-            if raised:
-                os.sched_setscheduler(0, policy, param)
+            return
+        with sched_fifo(self.realtime_priority) as refused:
+            if refused is not None:
+                self.get_logger().warning(f"realtime_priority {self.realtime_priority}: SCHED_FIFO refused "
+                                          f"({refused}); stepping at normal priority (grant rtprio in "
+                                          "/etc/security/limits.conf, or set realtime_priority:=0)")
+            yield
 
     @contextlib.contextmanager
     def _cpu_latency(self) -> Iterator[None]:

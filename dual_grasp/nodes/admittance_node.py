@@ -194,10 +194,9 @@ class AdmittanceNode(Node):
         limit = self.ctrl.gains.stale_timeout
         if silence > limit:
             self.ctrl.abort(f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)")
-            # stamped on the readings' clock: the last step's stamp + the time since the newest reading
-            t_last = self._t_stepped if math.isfinite(self._t_stepped) else 0.0
-            age = now - max(self._rx.values())
-            self._on_timer(t_last + (age if math.isfinite(age) else 0.0))  # zero velocity, ABORTED published
+            # on the readings' clock: the last step's stamp + the time since the newest reading (active means
+            # a step has run, on all three streams, so both are finite)
+            self._on_timer(self._t_stepped + now - max(self._rx.values()))  # zero velocity, ABORTED published
 
     def _on_timer(self, t: float | None = None) -> None:
         t = self._now() if t is None else t

@@ -426,7 +426,9 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
         plan, t_start = _accept_plan(future.result(), res)
         t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
         bar = Progress(t_zero, t_end)
-        t0 = time.perf_counter()
+        # sim time from now, as the wall time: the stamps are system time in realtime, and lockstep sim
+        # time stands at the planner's stamping until the plan arrives
+        t0, clock0 = time.perf_counter(), time.time() if opts.realtime else t_zero
         interrupted = False
         try:
             def progressed() -> bool:
@@ -438,7 +440,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
             interrupted = True
         bar.done()
         res.exec_wall = time.perf_counter() - t0
-        res.sim_time = clock[0] - t_zero
+        res.sim_time = clock[0] - clock0
         if interrupted:  # controllers off, then zero velocity to both arms, recorded
             procs.stop(["admittance_left", "admittance_right"])
             pubs = [node.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)

@@ -119,7 +119,7 @@ def bench_lockstep(sim_seconds: float = 6.0) -> None:
         rclpy.try_shutdown()
 
 
-def bench_realtime(seconds: float = 6.0, runs: int = 3, extra: tuple[str, ...] = ()) -> None:
+def bench_realtime(seconds: float = 6.0, runs: int = 3) -> None:
     """fake_hardware_node (realtime) as its console script, both controllers in this process; the node
     reports its own step-loop period statistics on shutdown ("realtime loop: ..." in its log)."""
     import signal
@@ -134,7 +134,7 @@ def bench_realtime(seconds: float = 6.0, runs: int = 3, extra: tuple[str, ...] =
         os.environ["ROS_DOMAIN_ID"] = str((domain + k) % 200 + 1)
         with tempfile.TemporaryFile("w+") as log:
             hw_proc = subprocess.Popen([str(Path(sys.executable).parent / "fake_hardware_node"), "--ros-args",
-                                        "-p", "mode:=realtime", *extra], stdout=log, stderr=subprocess.STDOUT)
+                                        "-p", "mode:=realtime"], stdout=log, stderr=subprocess.STDOUT)
             rclpy.init()
             try:
                 _, nodes = _nodes("realtime", with_hardware=False)

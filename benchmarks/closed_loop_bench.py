@@ -19,13 +19,13 @@ import time
 
 import numpy as np
 
+from dual_grasp.app.closed_loop import hold_plan, run_closed_loop, with_constant_fp
 from dual_grasp.control.admittance import AdmittanceController
 from dual_grasp.control.gains import load_gains
 from dual_grasp.model.kinematics import UR10E_DH, Arm
 from dual_grasp.model.path import available_motions, motion_path
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
-from dual_grasp.sim.closed_loop import hold_plan, run_closed_loop, with_constant_fp
 from dual_grasp.sim.simulator import Simulator
 
 PAPER_MOTIONS = ("3d1", "3d2", "6d1", "6d2")

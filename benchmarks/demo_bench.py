@@ -51,7 +51,7 @@ def bench_demo(motion: str, runs: int) -> None:
 
 
 def bench_counts(motion: str) -> None:
-    from dual_grasp.nodes.demo import DemoOptions, run_demo
+    from dual_grasp.app.demo import DemoOptions, run_demo
 
     with tempfile.TemporaryDirectory() as d:
         res = run_demo(DemoOptions(out=Path(d), motion=motion))
@@ -68,12 +68,12 @@ def _nodes(mode: str, with_hardware: bool = True):
     from dual_grasp_msgs.msg import GraspPlan
     from rclpy.parameter import Parameter
 
+    from dual_grasp.app.closed_loop import hold_plan
     from dual_grasp.model.scene import load_scene
     from dual_grasp.nodes.admittance_node import AdmittanceNode
     from dual_grasp.nodes.convert import plan_to_msg
     from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
-    from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
-    from dual_grasp.sim.closed_loop import hold_plan
+    from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC
 
     plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=10.0)
     lock = mode == "lockstep"

@@ -17,8 +17,8 @@ from dual_grasp.errors import ConfigError, DualGraspError
 
 if TYPE_CHECKING:
     from dual_grasp.analysis.run import RunData
-    from dual_grasp.planning.plan import Plan
-    from dual_grasp.sim.closed_loop import ClosedLoopResult
+    from dual_grasp.app.closed_loop import ClosedLoopResult
+    from dual_grasp.model.plan import Plan
 
 
 def _add_plan_args(p: argparse.ArgumentParser) -> None:
@@ -69,7 +69,7 @@ def _analyze(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.report import write_report
     from dual_grasp.analysis.run import compute_metrics, load_run
     from dual_grasp.analysis.run_plots import plot_run
-    from dual_grasp.planning.plan import Plan
+    from dual_grasp.model.plan import Plan
 
     data = load_run(args.bag, Plan.read_json(args.plan) if args.plan else None)
     metrics = compute_metrics(data)
@@ -133,9 +133,9 @@ def _simulate(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.report import write_report
     from dual_grasp.analysis.run import compute_metrics
     from dual_grasp.analysis.run_plots import plot_run
+    from dual_grasp.app.closed_loop import run_closed_loop
+    from dual_grasp.model.plan import Plan
     from dual_grasp.model.scene import load_scene
-    from dual_grasp.planning.plan import Plan
-    from dual_grasp.sim.closed_loop import run_closed_loop
     from dual_grasp.sim.simulator import SimulatorWarning
 
     if not args.hold >= 0:
@@ -171,7 +171,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _recover(args: argparse.Namespace) -> int:
-    from dual_grasp.analysis.bag import recover
+    from dual_grasp.recording.bag import recover
 
     counts = recover(args.bag, args.out)
     print(f"wrote {args.out}: {sum(counts.values())} messages recovered" +
@@ -180,7 +180,7 @@ def _recover(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from dual_grasp.nodes.demo import DemoInterrupted, DemoOptions, run_demo, summary_table
+    from dual_grasp.app.demo import DemoInterrupted, DemoOptions, run_demo, summary_table
 
     opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
                        fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,

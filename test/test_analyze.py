@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dual_grasp.analysis.bag import BagWriter
-from dual_grasp.analysis.schemas import message_definition
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
 from dual_grasp.model.path import motion_path, rot_xyz
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
+from dual_grasp.recording.bag import BagWriter
+from dual_grasp.recording.schemas import message_definition
 
 pytest.importorskip("rclpy")
 from builtin_interfaces.msg import Time  # noqa: E402

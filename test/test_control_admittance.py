@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.control import gains as gains_mod
 from dual_grasp.control.admittance import AdmittanceController, State
 from dual_grasp.control.gains import load_gains
@@ -16,7 +17,6 @@ from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.resources import config_path
-from dual_grasp.sim.closed_loop import hold_plan
 
 DT = 0.002
 ZERO = np.zeros(6)

@@ -19,8 +19,8 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.path import rot_xyz
+from dual_grasp.model.plan import SAMPLE_FIELDS, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.nodes.convert import msg_to_plan, plan_to_msg
-from dual_grasp.planning.plan import SAMPLE_FIELDS, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 
 STAMP = Time(sec=1_700_000_000, nanosec=250_000_000)
 

@@ -17,10 +17,10 @@ pytest.importorskip("dual_grasp_msgs")
 
 from rosbags.highlevel import AnyReader  # noqa: E402
 
+from dual_grasp.app.demo import DemoOptions, run_demo  # noqa: E402
 from dual_grasp.cli import main as cli_main  # noqa: E402
 from dual_grasp.model.kinematics import Arm  # noqa: E402
-from dual_grasp.nodes.demo import DemoOptions, run_demo  # noqa: E402
-from dual_grasp.planning.plan import Plan  # noqa: E402
+from dual_grasp.model.plan import Plan  # noqa: E402
 
 FAST = dict(motion="3d1", intervals=20)
 TOPICS = {"/clock", "/dual_grasp/plan", "/sim/object_pose"} | {

@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 rclpy = pytest.importorskip("rclpy")
+from dual_grasp.app.demo import DemoOptions, write_params  # noqa: E402
 from dual_grasp.nodes.admittance_node import AdmittanceNode  # noqa: E402
-from dual_grasp.nodes.demo import DemoOptions, write_params  # noqa: E402
 
 
 def test_each_controller_reads_its_own_section(tmp_path):

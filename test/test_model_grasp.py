@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dual_grasp.errors import ConfigError
+from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.grasp import (
-    FRICTION_MODELS,
     G_weight,
     V,
     V_pinv,
@@ -113,7 +114,7 @@ def test_friction_models(scene: Scene) -> None:
     assert np.all(np.isinf(paper[~ok]))                   # pulling palm (eq 12a-b) -> +inf
     assert np.all((cf.normal <= 0) == ~ok)
     assert friction_ratio(cf, scene).shape == (200, 2)    # default = scene.friction_model
-    with pytest.raises(ValueError, match="limit_surface"):
+    with pytest.raises(ConfigError, match="friction_model: unknown model .*limit_surface"):
         friction_ratio(cf, scene, "coulomb")
     assert set(FRICTION_MODELS) == {"paper", "limit_surface"}
 

@@ -20,7 +20,9 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 from dual_grasp.nodes.convert import msg_to_plan
-from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC, SERVICE, PlannerNode
+from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC
+from dual_grasp.nodes.interfaces import PLAN_SERVICE as SERVICE
+from dual_grasp.nodes.planner_node import PlannerNode
 from dual_grasp.resources import config_path
 
 N = 12

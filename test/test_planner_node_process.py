@@ -20,7 +20,7 @@ import rclpy
 from dual_grasp_msgs.srv import PlanGrasp
 from rclpy.node import Node
 
-from dual_grasp.nodes.planner_node import SERVICE
+from dual_grasp.nodes.interfaces import PLAN_SERVICE as SERVICE
 from dual_grasp.resources import config_path
 
 N = 12

@@ -16,7 +16,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
-from dual_grasp.analysis.bag import BagWriter, is_finalised, iter_complete_records, parse_qos_yaml, recover
+from dual_grasp.recording.bag import BagWriter, is_finalised, iter_complete_records, parse_qos_yaml, recover
 
 rclpy = pytest.importorskip("rclpy")
 from dual_grasp_msgs.msg import GraspPlan  # noqa: E402

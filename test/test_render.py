@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_DH
 from dual_grasp.model.scene import load_scene
-from dual_grasp.sim.closed_loop import hold_plan
 from dual_grasp.sim.mjcf import build_mjcf
 from dual_grasp.sim.render import QposFrames, _gl_context, render_video
 

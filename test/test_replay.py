@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from dual_grasp.analysis.bag import BagWriter, QosProfile, qos_yaml
+from dual_grasp.recording.bag import BagWriter, QosProfile, qos_yaml
 
 rclpy = pytest.importorskip("rclpy")
 from geometry_msgs.msg import WrenchStamped  # noqa: E402

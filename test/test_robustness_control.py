@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from dual_grasp.app.closed_loop import run_closed_loop, with_constant_fp
 from dual_grasp.control.admittance import AdmittanceController, State
 from dual_grasp.control.gains import load_gains
 from dual_grasp.control.stop import jerk_limited_stop
@@ -17,7 +18,6 @@ from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
-from dual_grasp.sim.closed_loop import run_closed_loop, with_constant_fp
 
 DT = 0.002
 SHORT = {

@@ -18,8 +18,8 @@ pytest.importorskip("rclpy")
 
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from dual_grasp.analysis.bag import is_finalised  # noqa: E402
 from dual_grasp.cli import main as cli_main  # noqa: E402
+from dual_grasp.recording.bag import is_finalised  # noqa: E402
 
 
 def _demo_until_presqueeze(out: Path) -> subprocess.Popen:

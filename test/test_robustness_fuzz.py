@@ -16,12 +16,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.path import Path
+from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import load_scene, scene_from_dict
-from dual_grasp.planning.plan import Plan
 from dual_grasp.resources import config_path
-from dual_grasp.sim.closed_loop import hold_plan
 
 FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

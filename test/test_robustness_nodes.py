@@ -26,13 +26,15 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.control import State
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes.admittance_node import AdmittanceNode
 from dual_grasp.nodes.convert import joint_names, plan_to_msg
-from dual_grasp.nodes.planner_node import MAX_CONTROL_POINTS, MAX_PATH_YAML, PLAN_QOS, PLAN_TOPIC, SERVICE, PlannerNode
+from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC
+from dual_grasp.nodes.interfaces import PLAN_SERVICE as SERVICE
+from dual_grasp.nodes.planner_node import MAX_CONTROL_POINTS, MAX_PATH_YAML, PlannerNode
 from dual_grasp.resources import config_path
-from dual_grasp.sim.closed_loop import hold_plan
 
 N = 8  # shooting intervals: small problems, ~0.5 s solves
 TIMEOUT = 120.0

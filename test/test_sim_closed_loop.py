@@ -11,11 +11,11 @@ import dataclasses
 
 import pytest
 
+from dual_grasp.app.closed_loop import run_closed_loop, with_constant_fp
 from dual_grasp.control.gains import load_gains
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
-from dual_grasp.sim.closed_loop import run_closed_loop, with_constant_fp
 
 PATH = {
     "name": "short6d", "degree": 4,

@@ -7,10 +7,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from dual_grasp.app.closed_loop import hold_plan, run_closed_loop
 from dual_grasp.model.kinematics import UR10E_DH, Arm
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES, load_scene
-from dual_grasp.sim.closed_loop import hold_plan, run_closed_loop
 from dual_grasp.sim.mjcf import build_mjcf
 from dual_grasp.sim.simulator import Simulator
 

@@ -18,13 +18,13 @@ from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from dual_grasp.app.closed_loop import hold_plan  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.nodes.admittance_node import AdmittanceNode  # noqa: E402
 from dual_grasp.nodes.convert import plan_to_msg  # noqa: E402
 from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode  # noqa: E402
-from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC  # noqa: E402
+from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC  # noqa: E402
 from dual_grasp.resources import config_path  # noqa: E402
-from dual_grasp.sim.closed_loop import hold_plan  # noqa: E402
 
 T_START = 1.2  # s of sim time at which s = 0 (support removed)
 

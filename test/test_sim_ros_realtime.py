@@ -26,12 +26,12 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from dual_grasp.app.closed_loop import hold_plan  # noqa: E402
 from dual_grasp.errors import ConfigError  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.nodes.convert import plan_to_msg  # noqa: E402
 from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode  # noqa: E402
-from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC  # noqa: E402
-from dual_grasp.sim.closed_loop import hold_plan  # noqa: E402
+from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC  # noqa: E402
 
 
 @pytest.fixture

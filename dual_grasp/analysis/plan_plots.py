@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dual_grasp.planning.plan import Plan  # noqa: E402
+from dual_grasp.model.plan import Plan  # noqa: E402
 
 SIDES = ("left", "right")
 

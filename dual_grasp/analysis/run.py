@@ -28,12 +28,13 @@ import yaml
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
-from dual_grasp.analysis.bag import read_bag
 from dual_grasp.analysis.tables import PlanSummary, summarize
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.planning.plan import SCHEMA, SIDES, Plan
+from dual_grasp.model.plan import SCHEMA, SIDES, Plan
+from dual_grasp.model.rotations import continuous_quats, pose_distance
+from dual_grasp.recording.bag import read_bag
 
 PLAN_TOPIC = "/dual_grasp/plan"
 OBJECT_TOPIC = "/sim/object_pose"
@@ -103,7 +104,7 @@ def plan_from_msg(msg: Any) -> Plan:
     """A Plan from a deserialized ``dual_grasp_msgs/GraspPlan`` (rosbags object; field names of the .msg).
 
     The mirror of ``dual_grasp.nodes.convert.msg_to_plan`` without ROS; validation is
-    :meth:`Plan.from_dict`'s (so :func:`dual_grasp.planning.plan.parse_samples`'s).
+    :meth:`Plan.from_dict`'s (so :func:`dual_grasp.model.plan.parse_samples`'s).
     """
     n = len(msg.time_from_start)
 
@@ -277,10 +278,7 @@ def object_kinematics(t: np.ndarray, T: np.ndarray) -> dict[str, np.ndarray]:
     dt = float(np.median(np.diff(t)))
     tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
     r = _sample_linear(t, T[:, :3, 3], tu)
-    q = Rotation.from_matrix(_sample_rotations(t, T, tu)).as_quat()  # x y z w
-    for i in range(1, len(q)):  # one continuous sign branch
-        if q[i] @ q[i - 1] < 0.0:
-            q[i] = -q[i]
+    q = continuous_quats(Rotation.from_matrix(_sample_rotations(t, T, tu)).as_quat())  # x y z w
     w = _savgol_window(len(tu), dt)
     rd = savgol_filter(r, w, 3, deriv=1, delta=dt, axis=0)
     rdd = savgol_filter(r, w, 3, deriv=2, delta=dt, axis=0)
@@ -299,13 +297,6 @@ def accuracy_indexes(f_exp: np.ndarray, f_mod: np.ndarray) -> tuple[float, float
     e_max = (np.max(np.abs(f_exp)) - np.max(np.abs(f_mod))) / np.max(np.abs(f_mod)) * 100.0
     e_med = (np.mean(np.abs(f_exp)) - np.mean(np.abs(f_mod))) / np.mean(np.abs(f_mod)) * 100.0
     return float(e_max), float(e_med)
-
-
-def _rel_distance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Translation (m) and rotation angle (rad) between pose arrays (n, 4, 4)."""
-    dR = np.einsum("nji,njk->nik", A[:, :3, :3], B[:, :3, :3])
-    ang = np.arccos(np.clip(0.5 * (np.trace(dR, axis1=1, axis2=2) - 1.0), -1.0, 1.0))
-    return np.linalg.norm(B[:, :3, 3] - A[:, :3, 3], axis=1), ang
 
 
 @dataclass(frozen=True)
@@ -402,7 +393,7 @@ def compute_metrics(data: RunData) -> RunMetrics:
                 Tb[:, :3, :3] = _sample_rotations(data.object_pose[0], data.object_pose[1], tp)
                 Tb[:, :3, 3] = _sample_linear(data.object_pose[0], data.object_pose[1][:, :3, 3], tp)
                 rel = np.linalg.inv(Tb) @ Tp
-                d, a = _rel_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
+                d, a = pose_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
                 slip_mm, slip_deg = float(np.max(d) * 1e3), float(np.degrees(np.max(a)))
         palms[side] = PalmMetrics(src, float(fN_exp.max()), float(fN_mod.max()), float(fN_exp.mean()),
                                   float(fN_mod.mean()), e_max, e_med, float(ratio.max()), int(np.sum(ratio > 1.0)),

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dual_grasp.analysis.run import RunData, measured_forces  # noqa: E402
-from dual_grasp.planning.plan import SIDES  # noqa: E402
+from dual_grasp.model.plan import SIDES  # noqa: E402
 
 
 def _finish(fig: plt.Figure, ax: plt.Axes, file: FsPath) -> None:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dual_grasp.planning.plan import Plan
+from dual_grasp.model.plan import Plan
 
 
 @dataclass(frozen=True)

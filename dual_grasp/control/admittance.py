@@ -32,8 +32,9 @@ from dual_grasp.control.gains import AdmittanceGains
 from dual_grasp.control.reference import PalmSample, PlanReference
 from dual_grasp.control.stop import StopProfile, jerk_limited_stop
 from dual_grasp.model.grasp import static_fp_min
+from dual_grasp.model.plan import Plan
+from dual_grasp.model.rotations import matrix_from_quat
 from dual_grasp.model.scene import SIDES, Scene
-from dual_grasp.planning.plan import Plan
 
 
 class ArmKinematics(Protocol):
@@ -368,12 +369,7 @@ class AdmittanceController:
         self._quat = q / math.sqrt(q @ q)
 
     def _R_cd(self) -> np.ndarray:
-        w, x, y, z = self._quat
-        return np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ])
+        return matrix_from_quat(self._quat)
 
     def _fault(self, t: float, q: np.ndarray, wl: np.ndarray, wr: np.ndarray,
                stamps: tuple[float, float, float] | None) -> str:

@@ -9,37 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import ObjectMotion, rot_xyz
+from dual_grasp.model.plan import Plan
+from dual_grasp.model.rotations import continuous_quats, matrix_from_quat, quat_from_matrix
 from dual_grasp.model.scene import SIDES, Scene
-from dual_grasp.planning.plan import Plan
-
-
-def quat_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions [η, εx, εy, εz] (scalar first) of rotation matrices (..., 3, 3) -> (..., 4)."""
-    xyzw = Rotation.from_matrix(np.asarray(R, dtype=float).reshape(-1, 3, 3)).as_quat()
-    return np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1).reshape(np.shape(R)[:-2] + (4,))
-
-
-def matrix_from_quat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) of a unit quaternion [η, εx, εy, εz]."""
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def _continuous(q: np.ndarray) -> np.ndarray:
-    """Flip quaternion signs along a sequence so neighbours are in the same hemisphere (for nlerp)."""
-    q = q.copy()
-    for i in range(1, len(q)):
-        if q[i] @ q[i - 1] < 0:
-            q[i] = -q[i]
-    return q
 
 
 @dataclass(frozen=True)
@@ -115,7 +90,7 @@ class PlanReference:
         self.R_0l = R @ scene.R_bl
         self.normal = self.R_0l[:, :, 2].copy()
         self.p = own.T[:, :3, 3].copy()
-        self.q = _continuous(quat_from_matrix(own.T[:, :3, :3]))
+        self.q = continuous_quats(quat_from_matrix(own.T[:, :3, :3]))
         self.v = own.twist[:, :3].copy()
         self.w = own.twist[:, 3:].copy()
         self.a = own.twist_dot[:, :3].copy()

@@ -1,21 +1,21 @@
 """The grasp model: net wrench, grasp matrix, force distribution and friction (eqs 1-16).
 
 Everything is vectorised over n samples. Frames: wrenches are in F_0 unless a name says
-otherwise; ``ContactForces`` are projected on F_l (eq 11). Friction models are entries of
-``FRICTION_MODELS``: each is a set of second-order cones on [f_Tx, f_Ty, t_N] against the
+otherwise; ``ContactForces`` are projected on F_l (eq 11). Friction models come from
+:mod:`dual_grasp.model.friction`: each is a set of second-order cones on [f_Tx, f_Ty, t_N] against the
 normal force, so the numpy checks here and the planner's CasADi constraints share one definition.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
+from dual_grasp.model import friction
 from dual_grasp.model.path import ObjectMotion
 
 if TYPE_CHECKING:
@@ -227,76 +227,31 @@ def contact_forces(scene: Scene, motion: ObjectMotion, f_p: ArrayLike) -> Contac
 
 
 # ===================================================================== friction (eqs 12, 15)
-@dataclasses.dataclass(frozen=True)
-class FrictionModel:
-    """A no-slip condition as second-order cones: ‖w_k ∘ [f_Tx, f_Ty, t_N]‖ ≤ f_N for every row w_k.
-
-    Attributes
-    ----------
-    name : registry key.
-    description : one line for ``--help`` texts.
-    cone_weights : scene -> (k, 3) weights w_k (1/N, 1/N, 1/(N m)); each row is one cone (eqs 12c, 15).
-    """
-
-    name: str
-    description: str
-    cone_weights: Callable[[Scene], np.ndarray]
-
-
-def _paper_cones(scene: Scene) -> np.ndarray:
-    return np.array([[1 / scene.mu_star, 1 / scene.mu_star, 0.0], [0.0, 0.0, 1 / scene.mu_t_star]])
-
-
-def _limit_surface_cones(scene: Scene) -> np.ndarray:
-    return np.array([[1 / scene.mu_star, 1 / scene.mu_star, 1 / scene.mu_t_star]])
-
-
-FRICTION_MODELS: dict[str, FrictionModel] = {
-    m.name: m for m in (
-        FrictionModel("paper", "separate sliding cone (eq 12c) and torsion bound (eq 15), as in the paper",
-                      _paper_cones),
-        FrictionModel("limit_surface", "ellipsoidal limit surface (f_T/mu*)^2 + (t_N/mu_t*)^2 <= f_N^2 "
-                      "(Howe & Cutkosky 1996; MuJoCo elliptic condim 4)", _limit_surface_cones),
-    )
-}
-
-
-def friction_model(name: str) -> FrictionModel:
-    """The registered friction model ``name`` (eqs 12, 15); ValueError lists the known ones."""
-    try:
-        return FRICTION_MODELS[name]
-    except KeyError:
-        raise ValueError(f"unknown friction model {name!r}; use one of {', '.join(sorted(FRICTION_MODELS))}") from None
-
-
-def _cone_ratio(forces: ContactForces, weights: np.ndarray) -> np.ndarray:
-    """max_k ‖w_k ∘ x‖ / f_N per side, +inf where a palm does not push (eqs 12a-b)."""
-    x = np.stack([np.stack([forces.f_left[:, 0], forces.f_left[:, 1], forces.t_left_N], axis=1),
-                  np.stack([forces.f_right[:, 0], forces.f_right[:, 1], forces.t_right_N], axis=1)], axis=1)
-    load = np.sqrt(np.einsum("nsj,kj->nsk", x * x, np.asarray(weights) ** 2)).max(axis=2)  # (n, 2)
-    normal = forces.normal
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = load / normal
-    return np.where(normal > 0, ratio, np.inf)
+def _contact_x(forces: ContactForces) -> np.ndarray:
+    """[f_Tx, f_Ty, t_N] per sample and side, (n, 2, 3) [left, right]."""
+    return np.stack([np.stack([forces.f_left[:, 0], forces.f_left[:, 1], forces.t_left_N], axis=1),
+                     np.stack([forces.f_right[:, 0], forces.f_right[:, 1], forces.t_right_N], axis=1)], axis=1)
 
 
 def friction_ratio(forces: ContactForces, scene: Scene, model: str | None = None) -> np.ndarray:
     """Friction utilisation per side, (n, 2) [left, right]; ≤ 1 means no slip (eqs 12, 15).
 
-    ``model`` (default ``scene.friction_model``): "paper" = max(f_T/(μ*f_N), |t_N|/(μ_t*f_N));
-    "limit_surface" = √((f_T/μ*)² + (t_N/μ_t*)²)/f_N. A palm that pulls (eq 12a-b violated) gives +inf.
+    ``model`` (default ``scene.friction_model``, a key of :data:`dual_grasp.model.friction.FRICTION_MODELS`):
+    "paper" = max(f_T/(μ*f_N), |t_N|/(μ_t*f_N)); "limit_surface" = √((f_T/μ*)² + (t_N/μ_t*)²)/f_N.
+    A palm that pulls (eq 12a-b violated) gives +inf.
     """
-    return _cone_ratio(forces, friction_model(model or scene.friction_model).cone_weights(scene))
+    fm = friction.friction_model(model or scene.friction_model)
+    return fm.ratio(_contact_x(forces), forces.normal, scene.mu_star, scene.mu_t_star)
 
 
 def sliding_ratio(forces: ContactForces, scene: Scene) -> np.ndarray:
     """f_T/(μ*·f_N) per side, (n, 2); +inf for a pulling palm (eq 12c, the paper's Figs 10-11)."""
-    return _cone_ratio(forces, np.array([[1 / scene.mu_star, 1 / scene.mu_star, 0.0]]))
+    return friction.cone_ratio(_contact_x(forces), forces.normal, friction.sliding_weights(scene.mu_star))
 
 
 def torsion_ratio(forces: ContactForces, scene: Scene) -> np.ndarray:
-    """|t_N|/(μ_t*·f_N) with μ_t* = (2/3)μ*R per side, (n, 2); +inf for a pulling palm (eq 15)."""
-    return _cone_ratio(forces, np.array([[0.0, 0.0, 1 / scene.mu_t_star]]))
+    """|t_N|/(μ_t*·f_N) per side, (n, 2); +inf for a pulling palm (eq 15)."""
+    return friction.cone_ratio(_contact_x(forces), forces.normal, friction.torsion_weights(scene.mu_t_star))
 
 
 def static_fp_min(scene: Scene, model: str | None = None, theta: ArrayLike = (0.0, 0.0, 0.0)) -> float:

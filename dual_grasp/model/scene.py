@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from dual_grasp.errors import ConfigError
+from dual_grasp.model.friction import FRICTION_MODELS, torsional_mu
 from dual_grasp.resources import config_path
 
 SIDES: tuple[str, str] = ("left", "right")
@@ -129,7 +130,7 @@ class Scene:
     e_x, e_y : COM misalignments of eq 16, m, in F_l.
     R_bl : (3, 3) F_l axes (columns) in F_b.
     g : gravity magnitude, m/s²; gravity is [0, 0, -g] in F_0.
-    friction_model : a key of ``dual_grasp.model.grasp.FRICTION_MODELS``.
+    friction_model : a key of ``dual_grasp.model.friction.FRICTION_MODELS``.
     fp_min, fp_max : prestress bounds (eq 29f), N.
     u_max : (2,) jerk bounds [s⃛ in s⁻³, f⃛_p in N s⁻³] (eq 29h).
     qd_max : (6,) planner joint-speed limits (eq 29e), rad/s.
@@ -188,7 +189,7 @@ class Scene:
     @property
     def mu_t_star(self) -> float:
         """μ_t* = (2/3)·μ*·R, torsional friction per newton of normal force, m (eq 15)."""
-        return 2.0 / 3.0 * self.mu_star * self.contact_radius
+        return torsional_mu(self.mu_star, self.contact_radius)
 
     @property
     def g_vec(self) -> np.ndarray:
@@ -248,7 +249,6 @@ class Scene:
 
     # ----------------------------------------------------------------- validation
     def _validate(self) -> None:
-        from dual_grasp.model.grasp import FRICTION_MODELS  # grasp imports Scene: break the cycle here
 
         for name in ("mass", "mu", "safety_factor", "contact_radius", "palm_thickness", "e_x", "e_y", "g",
                      "fp_min", "fp_max", "k1", "k2", "inertia", "box_size", "R_bl", "u_max", "qd_max", "qd_hw_max"):

@@ -62,7 +62,14 @@ from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
-from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+from dual_grasp.nodes.interfaces import (
+    PLAN_QOS,
+    PLAN_TOPIC,
+    command_topic,
+    joint_states_topic,
+    state_topic,
+    wrench_topic,
+)
 
 WATCHDOG_PERIOD = 0.005  # s, steady clock
 
@@ -113,13 +120,13 @@ class AdmittanceNode(Node):
         self._t_stepped = -np.inf
         self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
         self._t_watch = -math.inf
-        self.pub_cmd = self.create_publisher(Float64MultiArray, f"/{side}/forward_velocity_controller/commands", 10)
-        self.pub_state = self.create_publisher(AdmittanceState, f"/{side}/admittance/state", 10)
+        self.pub_cmd = self.create_publisher(Float64MultiArray, command_topic(side), 10)
+        self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
-        self.create_subscription(JointState, f"/{side}/joint_states", self._on_joints, qos_profile_sensor_data,
+        self.create_subscription(JointState, joint_states_topic(side), self._on_joints, qos_profile_sensor_data,
                                  raw=True)
         for s in SIDES:
-            self.create_subscription(WrenchStamped, f"/{s}/force_torque_sensor_broadcaster/wrench",
+            self.create_subscription(WrenchStamped, wrench_topic(s),
                                      lambda data, s=s: self._on_wrench(s, data), qos_profile_sensor_data, raw=True)
         self._step_on_joints = trigger == "joint_states"
         if not self._step_on_joints:

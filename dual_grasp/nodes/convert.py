@@ -6,7 +6,7 @@ the object are sent as quaternions for ROS consumers *and* as the XYZ Euler angl
 θ the plan holds, because a quaternion does not give back the Euler branch.
 
 Validation of a received message is that of plan.json (:meth:`Plan.from_dict`, which
-runs :func:`dual_grasp.planning.plan.parse_samples`); its field names are translated
+runs :func:`dual_grasp.model.plan.parse_samples`); its field names are translated
 to the message's, so a ConfigError says which message field is wrong.
 
 Float64 sequences go through ``array.array``/``numpy`` buffers; only the per-sample
@@ -35,7 +35,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.planning.plan import SCHEMA, SIDES, Plan, plain_data
+from dual_grasp.model.plan import SCHEMA, SIDES, Plan, plain_data
 
 FRAME_ID = "world"  # F_0
 

@@ -65,7 +65,16 @@ from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
-from dual_grasp.nodes.planner_node import PLAN_QOS, PLAN_TOPIC
+from dual_grasp.nodes.interfaces import (
+    CLOCK_TOPIC,
+    OBJECT_POSE_TOPIC,
+    PLAN_QOS,
+    PLAN_TOPIC,
+    command_topic,
+    contact_wrench_topic,
+    joint_states_topic,
+    wrench_topic,
+)
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
@@ -99,15 +108,15 @@ class FakeHardwareNode(Node):
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
         self._answered = {s: False for s in SIDES}
-        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
-        self.pub_js = {s: self.create_publisher(JointState, f"/{s}/joint_states", qos_profile_sensor_data)
+        self.pub_clock = self.create_publisher(Clock, CLOCK_TOPIC, 10)
+        self.pub_js = {s: self.create_publisher(JointState, joint_states_topic(s), qos_profile_sensor_data)
                        for s in SIDES}
-        self.pub_ft = {s: self.create_publisher(WrenchStamped, f"/{s}/force_torque_sensor_broadcaster/wrench",
+        self.pub_ft = {s: self.create_publisher(WrenchStamped, wrench_topic(s),
                                                 qos_profile_sensor_data) for s in SIDES}
-        self.pub_cw = {s: self.create_publisher(WrenchStamped, f"/sim/{s}/contact_wrench", 10) for s in SIDES}
-        self.pub_pose = self.create_publisher(PoseStamped, "/sim/object_pose", 10)
+        self.pub_cw = {s: self.create_publisher(WrenchStamped, contact_wrench_topic(s), 10) for s in SIDES}
+        self.pub_pose = self.create_publisher(PoseStamped, OBJECT_POSE_TOPIC, 10)
         for s in SIDES:
-            self.create_subscription(Float64MultiArray, f"/{s}/forward_velocity_controller/commands",
+            self.create_subscription(Float64MultiArray, command_topic(s),
                                      lambda data, s=s: self._on_command(s, data), 10, raw=True)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
         self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in SIDES}

@@ -40,29 +40,21 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.path import Path, motion_path
+from dual_grasp.model.plan import FP_MODES
 from dual_grasp.model.scene import Scene, load_scene
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import plan_to_msg
+from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_SERVICE, PLAN_TOPIC, SERVICE_QOS
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
-from dual_grasp.planning.plan import FP_MODES, FRICTION_MODELS
 from dual_grasp.planning.planner import MAX_INTERVALS
 
 NODE_NAME = "planner_node"
-SERVICE = "/planner/plan_grasp"
-PLAN_TOPIC = "/dual_grasp/plan"
 MAX_PATH_YAML = 64 * 1024  # bytes of an inline path YAML
 MAX_CONTROL_POINTS = 200  # per path; the shipped paths have 8-12
-# Requests waiting to be taken: the services default (depth 10) drops all but the last 10 of a burst
-# unanswered; with this depth a burst of up to 64 concurrent calls is each answered (a plan or "busy").
-SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64, reliability=ReliabilityPolicy.RELIABLE)
-PLAN_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -101,11 +93,11 @@ class PlannerNode(Node):
         self._busy_with = ""
         self._busy_since = 0.0
         self.plan_pub = self.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS)
-        self.create_service(PlanGrasp, SERVICE, self._on_plan_grasp, qos_profile=SERVICE_QOS,
+        self.create_service(PlanGrasp, PLAN_SERVICE, self._on_plan_grasp, qos_profile=SERVICE_QOS,
                             callback_group=ReentrantCallbackGroup())
         self.get_logger().info(
             f"scene {self.scene.source}; defaults fp_mode={self.defaults.fp_mode}, "
-            f"friction_model={self.defaults.friction_model or self.scene.friction_model}; serving {SERVICE}"
+            f"friction_model={self.defaults.friction_model or self.scene.friction_model}; serving {PLAN_SERVICE}"
         )
 
     # ------------------------------------------------------------------ parameters

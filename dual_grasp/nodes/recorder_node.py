@@ -16,7 +16,7 @@ receive time in this node's clock (``/clock`` under ``use_sim_time``); publish_t
 header stamp when its first field is a ``std_msgs/Header`` with a non-zero stamp, else the receive
 time. The file is finalised on SIGINT/SIGTERM (after draining what is already queued) and in
 :meth:`RecorderNode.destroy_node`; the per-topic counts are printed then. Writing lives in
-:class:`dual_grasp.analysis.bag.BagWriter`; this node only discovers, subscribes and timestamps.
+:class:`dual_grasp.recording.bag.BagWriter`; this node only discovers, subscribes and timestamps.
 """
 
 from __future__ import annotations
@@ -40,9 +40,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 
-from dual_grasp.analysis.bag import BagWriter, QosProfile, qos_yaml
-from dual_grasp.analysis.schemas import starts_with_header
 from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.recording.bag import BagWriter, QosProfile, qos_yaml
+from dual_grasp.recording.schemas import starts_with_header
 
 _HEADER_STAMP = struct.Struct("<iI")
 _HEADER_STAMP_BE = struct.Struct(">iI")

@@ -10,7 +10,6 @@ order with the recorded relative timing divided by ``rate``, on publishers with 
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,9 +20,9 @@ from mcap.reader import make_reader
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from dual_grasp.analysis.bag import is_finalised, parse_qos_yaml
 from dual_grasp.errors import ConfigError
 from dual_grasp.nodes.recorder_node import message_class
+from dual_grasp.recording.bag import is_finalised, parse_qos_yaml
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT}
 _DURABILITY = {"transient_local": DurabilityPolicy.TRANSIENT_LOCAL, "volatile": DurabilityPolicy.VOLATILE}
@@ -108,14 +107,3 @@ def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str]
         if owns:
             rclpy.try_shutdown()
     return counts
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``dual-grasp replay`` as a module: ``python -m dual_grasp.nodes.replay RUN.mcap [...]``."""
-    from dual_grasp.cli import main as cli_main
-
-    return cli_main(["replay", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

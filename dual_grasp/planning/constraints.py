@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from dual_grasp.model import grasp, kinematics
+from dual_grasp.model.friction import friction_model
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import Scene
@@ -40,7 +41,7 @@ class FrictionCone:
     """One no-slip cone of one palm, in the channels: ‖(w_i·c_i)_i‖ ≤ σ·f_N.
 
     The weights come from the math core's friction-model registry
-    (:data:`dual_grasp.model.grasp.FRICTION_MODELS`), so the OCP, the bound and the re-check
+    (:data:`dual_grasp.model.friction.FRICTION_MODELS`), so the OCP, the bound and the re-check
     share its definition. σ = +1 (left), −1 (right) makes σ·f_N > 0 mean "the palm pushes".
     The OCP writes it as Σ(w_i c_i)² − (σ f_N)² ≤ 0 with σ f_N ≥ 0; the bound as a cone.
     """
@@ -71,7 +72,7 @@ def _cone_name(w: np.ndarray) -> str:
 
 def friction_cones(scene: Scene, model: str) -> list[FrictionCone]:
     """The no-slip cones (eqs 24-25, or the limit surface) of both palms for a friction model."""
-    weights = grasp.friction_model(model).cone_weights(scene)  # (k, 3) on [f_Tx, f_Ty, t_N]
+    weights = friction_model(model).cone_weights(scene.mu_star, scene.mu_t_star)  # (k, 3) on [f_Tx, f_Ty, t_N]
     cones = []
     for side in SIDES:
         idx = [CHANNELS.index(f"{side}_{c}") for c in ("Tx", "Ty", "tN")]

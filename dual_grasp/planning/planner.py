@@ -18,7 +18,9 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError, PhysicsError, SolverError
 from dual_grasp.model import grasp
+from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.path import Path
+from dual_grasp.model.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.model.scene import Scene
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
 from dual_grasp.planning.constraints import (
@@ -30,7 +32,6 @@ from dual_grasp.planning.constraints import (
     path_coefficients,
 )
 from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
-from dual_grasp.planning.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.planning.trajectory import uniform_grid
 
 Progress = Callable[[str], None]
@@ -78,8 +79,8 @@ def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tu
     if mode not in FP_MODES:
         raise ConfigError("fp_mode", f"must be one of {', '.join(FP_MODES)}, got {mode!r}")
     model = opts.friction_model or scene.friction_model
-    if model not in grasp.FRICTION_MODELS:
-        raise ConfigError("friction_model", f"must be one of {', '.join(grasp.FRICTION_MODELS)}, got {model!r}")
+    if model not in FRICTION_MODELS:
+        raise ConfigError("friction_model", f"must be one of {', '.join(FRICTION_MODELS)}, got {model!r}")
     n = DEFAULT_INTERVALS if opts.intervals is None else opts.intervals
     if not isinstance(n, int) or not 4 <= n <= MAX_INTERVALS:
         raise ConfigError("intervals", f"must be an integer in [4, {MAX_INTERVALS}], got {n!r}")

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 
@@ -190,7 +191,8 @@ class Simulator:
         """
         if self._ref_rel is None:
             return 0.0, 0.0
-        return _pose_distance(self._ref_rel[side], self._pad_in_box(side))
+        d, angle = pose_distance(self._ref_rel[side], self._pad_in_box(side))
+        return float(d), float(angle)
 
     def _pad_in_box(self, side: str) -> np.ndarray:
         return np.linalg.inv(self.object_pose()) @ self.pad_pose(side)
@@ -233,10 +235,3 @@ class Simulator:
             wrench[3:] += sign * t
             point = c.pos.copy()
         return wrench, point
-
-
-def _pose_distance(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
-    """Translation (m) and rotation angle (rad) between two (4, 4) poses."""
-    dR = A[:3, :3].T @ B[:3, :3]
-    angle = float(np.arccos(np.clip(0.5 * (np.trace(dR) - 1.0), -1.0, 1.0)))
-    return float(np.linalg.norm(B[:3, 3] - A[:3, 3])), angle

@@ -3,7 +3,7 @@
 Layout written by :class:`BagWriter` (what rosbag2's MCAP storage plugin writes, docs/recording.md):
 
 - header profile ``ros2``; one schema per type, encoding ``ros2msg``, data = the full dependency text
-  (:func:`dual_grasp.analysis.schemas.message_definition`), name ``pkg/msg/Type``;
+  (:func:`dual_grasp.recording.schemas.message_definition`), name ``pkg/msg/Type``;
 - one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML list of the
   publishers' QoS, rosbag2 metadata version 9 spelling) and ``topic_type_hash`` (RIHS01, when known);
 - messages in zstd (or lz4) chunks with message indexes; a chunk is also closed every ``flush_period``
@@ -31,8 +31,8 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from dual_grasp.analysis.schemas import message_definition
 from dual_grasp.errors import ConfigError
+from dual_grasp.recording.schemas import message_definition
 
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9  # rosbag2 BagMetadata version of Jazzy

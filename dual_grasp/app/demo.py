@@ -54,7 +54,7 @@ from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
 
 if TYPE_CHECKING:
-    from dual_grasp.planning.plan import Plan
+    from dual_grasp.model.plan import Plan
     from dual_grasp.sim.render import QposFrames, VideoInfo
 
 STATE_DECIMATION = 5
@@ -220,7 +220,8 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
 
     from dual_grasp.nodes.admittance_node import AdmittanceNode
     from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
-    from dual_grasp.nodes.planner_node import SERVICE, PlannerNode
+    from dual_grasp.nodes.interfaces import PLAN_SERVICE
+    from dual_grasp.nodes.planner_node import PlannerNode
     from dual_grasp.nodes.recorder_node import RecorderNode, drain
 
     rclpy.init(args=["--ros-args", "--params-file", str(params)], signal_handler_options=SignalHandlerOptions.NO)
@@ -235,7 +236,7 @@ def _run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], s
         ex = EventsExecutor()
         for n in nodes:
             ex.add_node(n)
-        client = client_node.create_client(PlanGrasp, SERVICE)
+        client = client_node.create_client(PlanGrasp, PLAN_SERVICE)
         t0 = time.perf_counter()
         future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
                                                      intervals=int(opts.intervals), **req))
@@ -375,7 +376,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
     from std_msgs.msg import Float64MultiArray
 
     from dual_grasp.nodes._runner import sched_fifo
-    from dual_grasp.nodes.planner_node import SERVICE
+    from dual_grasp.nodes.interfaces import PLAN_SERVICE
 
     priorities = {}
     if opts.realtime:
@@ -401,7 +402,7 @@ def _run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], st
             node.create_subscription(AdmittanceState, f"/{s}/admittance/state", on_state, 10)
         ex = SingleThreadedExecutor()
         ex.add_node(node)
-        client = node.create_client(PlanGrasp, SERVICE)
+        client = node.create_client(PlanGrasp, PLAN_SERVICE)
 
         def wait(cond: Callable[[], bool], what: str, timeout: float) -> None:
             t_end = time.monotonic() + timeout
@@ -502,7 +503,7 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         else:
             plan = _run_in_process(opts, params, req, start_delay, res, stop, frames)
     if opts.processes:
-        from dual_grasp.analysis.bag import read_bag
+        from dual_grasp.recording.bag import read_bag
 
         res.recorded = {k: len(v) for k, v in read_bag(res.bag).messages.items()}
     data = load_run(res.bag, plan)

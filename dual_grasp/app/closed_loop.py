@@ -17,12 +17,14 @@ import numpy as np
 
 from dual_grasp.control.admittance import AdmittanceController, State
 from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.model.friction import FRICTION_MODELS, cone_ratio, sliding_weights, torsional_mu
 from dual_grasp.model.grasp import contact_forces
 from dual_grasp.model.kinematics import UR10E_DH, Arm
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import ObjectMotion, rot_xyz
+from dual_grasp.model.plan import SCHEMA, Plan
+from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
-from dual_grasp.planning.plan import SCHEMA, Plan
 from dual_grasp.sim.mjcf import SimParams
 from dual_grasp.sim.simulator import Simulator
 
@@ -136,8 +138,9 @@ def run_closed_loop(
     qd_all = np.zeros((steps, 2, 6))
     cf = np.zeros((steps, 2, 3))
     plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
-    mu = scene.mu
-    mu_t = 2.0 / 3.0 * mu * scene.contact_radius
+    # ground truth with the true μ (the simulator's), not μ*: what the rubber really allows
+    w_sliding = sliding_weights(scene.mu)
+    w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(scene.mu, torsional_mu(scene.mu, scene.contact_radius))
     palm_ref: dict[str, np.ndarray] = {}
     readings = sim.readings()
     for k in range(steps):
@@ -173,17 +176,14 @@ def run_closed_loop(
             fl = R_0l.T @ cw[:3]
             fn = sign * fl[2]
             f_n_true[k, j] = fn
-            ft = math.hypot(fl[0], fl[1])
-            tn = float(R_0l[:, 2] @ cw[3:])
-            sliding[k, j] = ft / (mu * fn) if fn > 1e-9 else math.inf
-            coupled[k, j] = math.hypot(ft / mu, tn / mu_t) / fn if fn > 1e-9 else math.inf
+            x = np.array([fl[0], fl[1], R_0l[:, 2] @ cw[3:]])
+            sliding[k, j] = cone_ratio(x, fn, w_sliding)
+            coupled[k, j] = cone_ratio(x, fn, w_coupled)
             if palm_ref:
                 sl = sim.slip(side)
                 slip[k, j] = (sl[0] * 1e3, math.degrees(sl[1]))
-                rel = np.linalg.inv(T_b) @ P
-                d_R = palm_ref[side][:3, :3].T @ rel[:3, :3]
-                ang = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(d_R) - 1.0))))
-                palm[k, j] = (np.linalg.norm(rel[:3, 3] - palm_ref[side][:3, 3]) * 1e3, math.degrees(ang))
+                d, ang = pose_distance(palm_ref[side], np.linalg.inv(T_b) @ P)
+                palm[k, j] = (d * 1e3, math.degrees(ang))
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from dual_grasp.errors import ConfigError
+from dual_grasp.model.friction import FRICTION_MODELS
 
 SCHEMA = "dual_grasp.plan/1"
 FP_MODES = ("constant", "variable")
-FRICTION_MODELS = ("paper", "limit_surface")
 SIDES = ("left", "right")
 _FLOAT_MAX = sys.float_info.max
 
@@ -177,7 +177,7 @@ class Plan:
         p = _get(d, "params", dict)
         params = PlanParams(**{f.name: _param(p, f.name) for f in dataclasses.fields(PlanParams)})
         if params.friction_model not in FRICTION_MODELS:
-            raise ConfigError("params.friction_model", f"must be one of {FRICTION_MODELS}")
+            raise ConfigError("params.friction_model", f"must be one of {', '.join(FRICTION_MODELS)}")
         robots_d = _get(d, "robots", dict)
         robots = {}
         for side in SIDES:

@@ -16,9 +16,7 @@ from typing import TYPE_CHECKING
 from dual_grasp.errors import ConfigError, DualGraspError
 
 if TYPE_CHECKING:
-    from dual_grasp.analysis.run import RunData
-    from dual_grasp.app.closed_loop import ClosedLoopResult
-    from dual_grasp.model.plan import Plan
+    pass
 
 
 def _add_plan_args(p: argparse.ArgumentParser) -> None:
@@ -83,82 +81,14 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
-def _closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
-    """The closed loop's ground truth as the analysis's RunData (times from the plan's s = 0)."""
-    import numpy as np
-
-    from dual_grasp.analysis.run import RunData
-    from dual_grasp.control.admittance import State
-    from dual_grasp.model.scene import SIDES
-
-    t = res.t - res.t_start
-    T = np.repeat(np.eye(4)[None], len(t), axis=0)
-    T[:, :3, :3], T[:, :3, 3] = res.object_rot, res.object_pos
-    data = RunData(plan=plan, plan_source="--plan", object_pose=(t, T))
-    for j, side in enumerate(SIDES):
-        data.joints[side] = (t, res.q[:, j], res.qd[:, j])
-        data.contact[side] = (t, res.contact_force[:, j])
-        for k in np.flatnonzero(np.diff(res.state[:, j], prepend=-1)):  # the state changes
-            data.states.append((float(t[k]), side, State(res.state[k, j]).name, "", float(res.coupled_ratio[k, j]),
-                                False))
-    data.states.sort()
-    return data
-
-
-def _simulate_summary(res: ClosedLoopResult, plan: Plan, wall: float) -> str:
-    """Slip (contact-vs-box), ε per palm (contact truth and F/T) and the friction cone, as fixed-width text."""
-    from dual_grasp.model.scene import SIDES
-
-    m = res.metrics
-    held = res.t > res.t_start
-    lines = [f"simulate {plan.motion}: {plan.fp_mode} f_p, {plan.params.friction_model} friction model, "
-             f"t_e {res.t_e:.3f} s; {res.t[-1]:.2f} s simulated in {wall:.1f} s wall",
-             "palm   eps_max %  eps_med %  (F/T: max  med)  slip mm  slip deg  max fT/(mu fN)  max coupled  "
-             "outside cone"]
-    for j, side in enumerate(SIDES):
-        outside = int((res.sliding_ratio[held, j] >= 1.0).sum())
-        lines.append(f"{side:<6} {m[f'eps_max_{side}']:+9.2f} {m[f'eps_med_{side}']:+10.2f}  "
-                     f"({m[f'eps_ft_max_{side}']:+6.2f} {m[f'eps_ft_med_{side}']:+6.2f})  "
-                     f"{res.slip[:, j, 0].max():7.3f} {res.slip[:, j, 1].max():9.3f} "
-                     f"{res.sliding_ratio[held, j].max():15.3f} {res.coupled_ratio[held, j].max():12.3f} "
-                     f"{outside:6d} / {int(held.sum())}")
-    lines.append(f"friction cone (true mu): {'inside at every held sample' if m['inside_cone'] else 'VIOLATED'}; "
-                 f"controller aborted: {'yes' if m['aborted'] else 'no'}")
-    return "\n".join(lines)
-
-
 def _simulate(args: argparse.Namespace) -> int:
-    import json
-
-    from dual_grasp.analysis.report import write_report
-    from dual_grasp.analysis.run import compute_metrics
-    from dual_grasp.analysis.run_plots import plot_run
-    from dual_grasp.app.closed_loop import run_closed_loop
-    from dual_grasp.model.plan import Plan
-    from dual_grasp.model.scene import load_scene
-    from dual_grasp.sim.simulator import SimulatorWarning
+    from dual_grasp.app.simulate import simulate
 
     if not args.hold >= 0:
         raise ConfigError("--hold", f"must be >= 0 s, got {args.hold}")
-    plan = Plan.read_json(args.plan)
-    scene = load_scene(args.scene)
-    t0 = time.perf_counter()
-    try:
-        res = run_closed_loop(plan, scene, hold_time=args.hold)
-    except SimulatorWarning as exc:
-        raise DualGraspError(f"the simulation left its valid regime ({exc}); check the plan and --scene") from None
-    wall = time.perf_counter() - t0
-    data = _closed_loop_run_data(res, plan)
-    metrics = compute_metrics(data)
-    plots = plot_run(data, args.out)
-    report = write_report(metrics, f"{args.plan} (dual-grasp simulate: closed loop without ROS, no bag)", plots,
-                          args.out)
-    (args.out / "metrics.json").write_text(json.dumps({**metrics.to_dict(), "closed_loop": res.metrics}, indent=1,
-                                                      default=float), encoding="utf-8")
-    summary = _simulate_summary(res, plan, wall)
-    (args.out / "summary.txt").write_text(summary + "\n", encoding="utf-8")
-    print(f"wrote {report}, metrics.json, summary.txt" + "".join(f"\n  {p.name}" for p in plots))
-    print(summary)
+    out = simulate(args.plan, args.scene, args.hold, args.out)
+    print(f"wrote {out.report}, metrics.json, summary.txt" + "".join(f"\n  {p.name}" for p in out.plots))
+    print(out.summary)
     return 0
 
 
@@ -180,7 +110,9 @@ def _recover(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from dual_grasp.app.demo import DemoInterrupted, DemoOptions, run_demo, summary_table
+    from dual_grasp.app.demo import run_demo
+    from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions
+    from dual_grasp.app.summary import summary_table
 
     opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
                        fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,

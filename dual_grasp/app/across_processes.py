@@ -1,0 +1,113 @@
+"""``dual-grasp demo --processes``: each node as its console script, talking over DDS on localhost."""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path as FsPath
+from typing import TYPE_CHECKING
+
+from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
+from dual_grasp.app.processes import RT_PRIORITY, NodeProcesses
+from dual_grasp.app.progress import Progress, phase
+from dual_grasp.errors import DualGraspError
+from dual_grasp.model.scene import SIDES
+
+if TYPE_CHECKING:
+    pass
+
+
+def run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+                   res: DemoResult, stop: threading.Event) -> object:
+    import rclpy
+    from dual_grasp_msgs.msg import AdmittanceState
+    from dual_grasp_msgs.srv import PlanGrasp
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64MultiArray
+
+    from dual_grasp.nodes._runner import sched_fifo
+    from dual_grasp.nodes.interfaces import PLAN_SERVICE
+
+    priorities = {}
+    if opts.realtime:
+        with sched_fifo(max(RT_PRIORITY.values())) as refused:  # tried on this thread, then put back
+            pass
+        if refused is None:
+            priorities = RT_PRIORITY
+        else:
+            print("warning: SCHED_FIFO is not permitted here; the simulator and the controllers run at normal "
+                  "priority and may see 20 ms gaps on a loaded machine (grant rtprio in /etc/security/limits.conf)",
+                  file=sys.stderr)
+    procs = NodeProcesses(params, opts.out / "logs", priorities)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("demo")
+    try:
+        # the run's clock from the controllers' states (100 Hz), not /clock (500 Python callbacks a second)
+        clock = [0.0]
+
+        def on_state(m: AdmittanceState) -> None:
+            clock[0] = max(clock[0], m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+
+        for s in SIDES:
+            node.create_subscription(AdmittanceState, f"/{s}/admittance/state", on_state, 10)
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        client = node.create_client(PlanGrasp, PLAN_SERVICE)
+
+        def wait(cond: Callable[[], bool], what: str, timeout: float) -> None:
+            t_end = time.monotonic() + timeout
+            while not cond():
+                procs.check()
+                if stop.is_set():
+                    raise DemoInterrupted(f"interrupted while waiting for {what}")
+                if time.monotonic() > t_end:
+                    raise DualGraspError(f"timed out after {timeout:.0f} s waiting for {what}")
+                ex.spin_once(timeout_sec=0.05)
+
+        recorded = ["/sim/object_pose", "/clock"] + [f"/{s}/{t}" for s in SIDES for t in
+                                                     ("joint_states", "forward_velocity_controller/commands",
+                                                      "admittance/state")]
+        wait(lambda: client.service_is_ready() and all(node.count_subscribers(t) >= 1 for t in recorded),
+             "the nodes and the recorder to connect", 60.0)
+        t0 = time.perf_counter()
+        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
+                                                     intervals=int(opts.intervals), **req))
+        wait(future.done, "the planner", 600.0)
+        res.plan_wall = time.perf_counter() - t0
+        plan, t_start = accept_plan(future.result(), res)
+        t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
+        bar = Progress(t_zero, t_end)
+        # sim time from now, as the wall time: the stamps are system time in realtime, and lockstep sim
+        # time stands at the planner's stamping until the plan arrives
+        t0, clock0 = time.perf_counter(), time.time() if opts.realtime else t_zero
+        interrupted = False
+        try:
+            def progressed() -> bool:
+                bar.update(clock[0], phase(clock[0], t_start, plan.t_e))
+                return clock[0] >= t_end
+
+            wait(progressed, "the execution", 60.0 + 20.0 * t_end)
+        except DemoInterrupted:
+            interrupted = True
+        bar.done()
+        res.exec_wall = time.perf_counter() - t0
+        res.sim_time = clock[0] - clock0
+        if interrupted:  # controllers off, then zero velocity to both arms, recorded
+            procs.stop(["admittance_left", "admittance_right"])
+            pubs = [node.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)
+                    for s in SIDES]
+            for _ in range(5):
+                for p in pubs:
+                    p.publish(Float64MultiArray(data=[0.0] * 6))
+                ex.spin_once(timeout_sec=0.01)
+        procs.stop(["recorder_node"])
+        if interrupted:
+            raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
+        return plan
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        procs.close()

@@ -1,0 +1,118 @@
+"""``dual-grasp demo`` in one process: every node on one ``rclpy.experimental.EventsExecutor``.
+
+The executor loops in C++ (``spin_until_future_complete``) until the fake hardware pauses itself at the end
+time; progress and signals are handled on a 0.1 s steady timer.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path as FsPath
+from typing import TYPE_CHECKING
+
+from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
+from dual_grasp.app.progress import Progress, phase
+from dual_grasp.control.gains import load_gains
+from dual_grasp.model.scene import SIDES
+
+if TYPE_CHECKING:
+    from dual_grasp.sim.render import QposFrames
+
+
+def run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+                    res: DemoResult, stop: threading.Event, frames: QposFrames | None = None) -> object:
+    import rclpy
+    from dual_grasp_msgs.srv import PlanGrasp
+    from rclpy.clock import Clock, ClockType
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
+
+    from dual_grasp.nodes.admittance_node import AdmittanceNode
+    from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
+    from dual_grasp.nodes.interfaces import PLAN_SERVICE
+    from dual_grasp.nodes.planner_node import PlannerNode
+    from dual_grasp.nodes.recorder_node import RecorderNode, drain
+
+    rclpy.init(args=["--ros-args", "--params-file", str(params)], signal_handler_options=SignalHandlerOptions.NO)
+    nodes: list = []
+    try:
+        planner = PlannerNode()
+        hw = FakeHardwareNode()
+        ctrls = [AdmittanceNode(name=f"admittance_{s}") for s in SIDES]
+        rec = RecorderNode()
+        client_node = rclpy.create_node("demo")
+        nodes = [planner, hw, *ctrls, rec, client_node]
+        ex = EventsExecutor()
+        for n in nodes:
+            ex.add_node(n)
+        client = client_node.create_client(PlanGrasp, PLAN_SERVICE)
+        t0 = time.perf_counter()
+        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
+                                                     intervals=int(opts.intervals), **req))
+        while not future.done():
+            if stop.is_set():
+                raise DemoInterrupted("interrupted while planning; nothing executed")
+            ex.spin_once(timeout_sec=0.1)
+        res.plan_wall = time.perf_counter() - t0
+        plan, t_start = accept_plan(future.result(), res)
+        t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
+        bar = Progress(t_zero, t_end)
+        if frames is not None:
+            hw.on_step = lambda sim: frames.sample(sim.data)
+        # The executor loops in C++ until the simulator has paused itself at t_end (True) or a signal
+        # came (False): no Python per message; progress and signals on a steady 0.1 s timer (its
+        # timeout is not checked while events keep coming).
+        finished = Future()
+        hw.pause_at(t_end).add_done_callback(lambda _: finished.set_result(True))
+
+        def tick() -> None:
+            if hw.sim is not None:
+                bar.update(hw.stamp, phase(hw.stamp, t_start, plan.t_e))
+            if stop.is_set() and not finished.done():
+                finished.set_result(False)
+
+        ticker = client_node.create_timer(0.1, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        t0, clock0 = time.perf_counter(), hw.sim_clock()
+        if opts.realtime:
+            hw.spin(ex, until=finished.done)  # the paced steps take the executor's thread
+        else:
+            ex.spin_until_future_complete(finished)
+        client_node.destroy_timer(ticker)
+        interrupted = not finished.result()
+        bar.done()
+        res.exec_wall = time.perf_counter() - t0
+        res.sim_time = hw.stamp - clock0 if hw.sim is not None else 0.0
+        if interrupted:  # zero velocity from both controllers, recorded, before the file is closed
+            for c in ctrls:
+                c.ctrl.abort("interrupted by the user")
+            n0 = hw.steps
+            hw.spin(ex, until=lambda: hw.steps >= n0 + 5)
+        hw.paused = True
+        drain(ex, rec)
+        res.recorded = rec.close()
+        # the readings' topics (the /clock at t = 0 that the node sends on start-up predates the recorder)
+        res.published = {"/clock": hw.published, "/sim/object_pose": hw.published}
+        for s in SIDES:
+            res.published[f"/sim/{s}/contact_wrench"] = hw.published
+            for topic in (f"/{s}/joint_states", f"/{s}/force_torque_sensor_broadcaster/wrench"):
+                res.published[topic] = hw.published + hw.resent
+        for c in ctrls:
+            res.published[f"/{c.side}/forward_velocity_controller/commands"] = c.commands_published
+            res.published[f"/{c.side}/admittance/state"] = c.states_published
+        res.published["/dual_grasp/plan"] = 1
+        if interrupted:
+            raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
+        # release the grasp (not recorded: the box is let go)
+        t_rel = hw.stamp
+        for c in ctrls:
+            c.ctrl.release(t_rel)
+        hw.resume()
+        release_time = load_gains().release_time
+        hw.spin(ex, until=lambda: hw.stamp >= t_rel + release_time + 0.05 or stop.is_set())
+        return plan
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()

@@ -33,7 +33,7 @@ limits:
 
 weights:
   k1: 10.0                        # s/N, weight of f_p in the cost (eq 29a)
-  k2: 0.01                        # weight of u^T u in the cost (eq 29a), units of s per (u unit)^2
+  k2: 0.01                        # s/(u unit)^2, weight of u^T u in the cost (eq 29a)
 
 robots:
   # base: pose of each arm's DH frame 0 (UR base_link, z up) in F_0 = xyz [m] + rotation [1].

@@ -5,13 +5,14 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
 import yaml
 
 from dual_grasp.errors import ConfigError
-from dual_grasp.model.scene import Scene, load_scene, scene_from_dict
+from dual_grasp.model.scene import PARAMS, ROBOT_PARAMS, Scene, load_scene, scene_from_dict
 from dual_grasp.resources import config_path
 
 
@@ -118,3 +119,74 @@ def test_round_trip_through_file(raw: dict, tmp_path) -> None:
     f.write_text(yaml.safe_dump(_set(raw, "box.mass", 3.5)))
     s = load_scene(f)
     assert isinstance(s, Scene) and s.mass == 3.5 and s.source == str(f)
+
+
+def _outside(p) -> list[float]:
+    """Values just outside the declared range of ``p`` (one per bound)."""
+    return [v for v in (p.gt, None if p.ge is None else p.ge - 1.0, None if p.le is None else p.le + 0.5)
+            if v is not None]
+
+
+_RANGED = [(name, v) for name, p in PARAMS.items() for v in _outside(p)]
+
+
+@pytest.mark.parametrize(("name", "bad"), _RANGED, ids=[f"{n}={v}" for n, v in _RANGED])
+def test_every_declared_range_is_enforced_by_the_loader(raw: dict, name: str, bad: float) -> None:
+    p = PARAMS[name]
+    *head, leaf = p.key.split(".")
+    node = raw
+    for k in head:
+        node = node[k]
+    value = copy.deepcopy(node[leaf])
+    if isinstance(value, list):
+        value[0] = bad
+    else:
+        value = bad
+    with pytest.raises(ConfigError) as err:
+        scene_from_dict(_set(raw, p.key, value))
+    assert err.value.field == p.key
+    assert f"must be {p.range_text()}" in str(err.value)
+
+
+def _commented_keys() -> dict[str, str]:
+    """Dotted key → its end-of-line comment in the shipped config/scene.yaml."""
+    out, stack = {}, []
+    for line in config_path("scene.yaml").read_text(encoding="utf-8").splitlines():
+        m = re.match(r"^( *)(\w+):[^#]*(?:#\s*(.*))?$", line)
+        if not m:
+            continue
+        depth = len(m.group(1)) // 2
+        stack[depth:] = [m.group(2)]
+        if m.group(3):
+            out[".".join(stack)] = m.group(3)
+    return out
+
+
+def test_scene_yaml_comments_state_the_declared_units() -> None:
+    comments = _commented_keys()
+    declared = {p.key: p.unit for p in PARAMS.values()}
+    declared |= {f"robots.{side}.{p.key}": p.unit for side in ("left", "right") for p in ROBOT_PARAMS}
+    for key, unit in declared.items():
+        if unit:
+            assert re.match(rf"{re.escape(unit)}([ ,(]|$)", comments[key]), (key, unit, comments[key])
+
+
+def test_missing_key_names_what_and_unit(raw: dict) -> None:
+    with pytest.raises(ConfigError, match=r"^box\.mass: missing key \(m_b.*, kg\); add it"):
+        scene_from_dict(_set(raw, "box.mass", _DELETE))
+    with pytest.raises(ConfigError, match=r"^robots\.left\.home_q: missing key \(.*, rad\)"):
+        scene_from_dict(_set(raw, "robots.left.home_q", _DELETE))
+
+
+def test_bad_overrides_and_sides_are_config_errors() -> None:
+    s = load_scene()
+    with pytest.raises(ConfigError, match=r"^box\.mass: must be a number"):
+        s.with_overrides(mass="heavy")
+    with pytest.raises(ConfigError, match=r"^box\.size: expected shape \(3,\)"):
+        s.with_overrides(box_size=[0.2, 0.1])
+    with pytest.raises(ConfigError, match=r"^friction\.safety_factor: must be in \(0, 1\], got 1\.5"):
+        s.with_overrides(safety_factor=1.5)
+    with pytest.raises(ConfigError, match=r"^side: "):
+        s.robot("middle")
+    with pytest.raises(ConfigError, match=r"^robots\.left\.base: "):
+        dataclasses.replace(s.left, base=np.eye(3))

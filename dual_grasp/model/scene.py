@@ -1,8 +1,10 @@
 """The scene: box, palms, friction, limits, weights and robot bases, loaded from one YAML file.
 
-Every value of DESIGN.md's "Conventions" lives here once. ``load_scene`` is the only reader;
-``Scene.with_overrides`` is the only way to change a value afterwards, and both run the same
-validation, so a ``Scene`` that exists is physically meaningful.
+Every value of DESIGN.md's "Conventions" lives here once. Each parameter is declared once, as a
+:class:`Param` in the metadata of its ``Scene`` field (YAML key, shape, unit, meaning, valid range
+and why); that declaration drives the YAML loader, the validation and the error texts.
+``load_scene`` is the only reader; ``Scene.with_overrides`` is the only way to change a value
+afterwards, and both run the same validation, so a ``Scene`` that exists is physically meaningful.
 """
 
 from __future__ import annotations
@@ -25,12 +27,89 @@ SIDES: tuple[str, str] = ("left", "right")
 # The paper's right palm faces the left one: same x axis, z (and so y) reversed.
 _FLIP_RIGHT = np.diag([1.0, -1.0, -1.0])
 
+_FLOAT_MAX = sys.float_info.max
 
-def _frozen(a: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
-    """A read-only float copy, so frozen dataclasses really are immutable."""
-    arr = np.array(a, dtype=float)
+
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """The one declaration of a scene parameter: drives the YAML loader, the validation and the error text.
+
+    Every key is required in the YAML file (a scene is measured, not defaulted); ``null`` is
+    accepted only where ``null`` says what it means.
+
+    Attributes
+    ----------
+    key : dotted YAML key, e.g. ``"box.mass"``; every ``ConfigError`` about the value names it.
+    shape : () for a number, (n,) or (n, m) for an array, None for a string.
+    unit : SI unit as config/scene.yaml writes it ("1" when dimensionless).
+    doc : what the value is (paper symbol and equation).
+    gt, ge, le : valid range, value > gt, >= ge, <= le (each entry of an array); None = unbounded.
+    why : why the range holds and what to give instead, appended to a range error.
+    index : position in the YAML vector ``key`` when several fields share it (box.com_offset = [e_x, e_y]).
+    null : what a YAML ``null`` means; None when ``null`` is an error.
+    choices : the allowed strings (a registry, looked up live).
+    """
+
+    key: str
+    shape: tuple[int, ...] | None
+    unit: str
+    doc: str
+    gt: float | None = None
+    ge: float | None = None
+    le: float | None = None
+    why: str = ""
+    index: int | None = None
+    null: str | None = None
+    choices: Mapping[str, Any] | None = None
+
+    def range_text(self) -> str | None:
+        """The valid range as the error text writes it ("> 0", ">= 0", "in (0, 1]"), None if unbounded."""
+        low = f"({self.gt:g}" if self.gt is not None else f"[{self.ge:g}" if self.ge is not None else None
+        if low is not None and self.le is not None:
+            return f"in {low}, {self.le:g}]"
+        if low is not None:
+            return f"{'>' if low[0] == '(' else '>='} {low[1:]}"
+        return None if self.le is None else f"<= {self.le:g}"
+
+    def in_range(self, value: np.ndarray | float) -> bool:
+        """True when ``value`` (every entry of an array) lies in the declared range."""
+        v = np.asarray(value)
+        above = self.gt is None or bool(np.all(v > self.gt))
+        at_or_above = self.ge is None or bool(np.all(v >= self.ge))
+        at_or_below = self.le is None or bool(np.all(v <= self.le))
+        return above and at_or_above and at_or_below
+
+    def check(self, value: Any) -> None:
+        """Raise ``ConfigError(key, ...)`` unless ``value`` is finite, in range and one of ``choices``."""
+        if self.shape is None:
+            if self.choices is not None and value not in self.choices:
+                raise ConfigError(self.key, f"unknown value {value!r}; use one of {', '.join(sorted(self.choices))}"
+                                            f"{': ' + self.why if self.why else ''}")
+            return
+        if not np.all(np.isfinite(value)):
+            raise ConfigError(self.key, "must be finite (no NaN/inf)")
+        if self.in_range(value):
+            return
+        unit = "" if self.unit == "1" else f" {self.unit}"
+        got = value.tolist() if self.shape else value
+        what = "every entry must be" if self.shape else "must be"
+        raise ConfigError(self.key, f"{what} {self.range_text()}, got {got}{unit}{': ' + self.why if self.why else ''}")
+
+
+def param(key: str, shape: tuple[int, ...] | None, unit: str, doc: str, **limits: Any) -> Any:
+    """A required dataclass field carrying its :class:`Param` declaration (keywords as ``Param``)."""
+    return dataclasses.field(metadata={"param": Param(key, shape, unit, doc, **limits)})
+
+
+def _frozen(a: Any, shape: tuple[int, ...] | None, key: str) -> np.ndarray:
+    """A read-only float copy of ``a`` (so frozen dataclasses really are immutable); errors name ``key``."""
+    try:
+        arr = np.array(a, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(key, f"must be {'a number' if shape == () else 'numbers'}, got {type(a).__name__} "
+                               f"{a!r:.40}") from None
     if shape is not None and arr.shape != shape:
-        raise ValueError(f"expected shape {shape}, got {arr.shape}")
+        raise ConfigError(key, f"expected shape {shape}, got {arr.shape}; give a {'x'.join(map(str, shape))} array")
     arr.setflags(write=False)
     return arr
 
@@ -52,6 +131,19 @@ def is_rotation(r: np.ndarray, tol: float = 1e-6) -> bool:
     return r.shape == (3, 3) and np.allclose(r.T @ r, np.eye(3), atol=tol) and abs(np.linalg.det(r) - 1.0) < tol
 
 
+def _check_side(side: str) -> None:
+    if side not in SIDES:
+        raise ConfigError("side", f"must be 'left' or 'right', got {side!r}")
+
+
+# The keys of each robots.<side> block, relative to it; RobotSetup assembles base from base_xyz + rotation.
+ROBOT_PARAMS: tuple[Param, ...] = (
+    Param("base_xyz", (3,), "m", "position of the arm's DH frame 0 (UR base_link) in F_0"),
+    Param("rotation", (3, 3), "1", "base axes (columns) in F_0, a rotation matrix"),
+    Param("home_q", (6,), "rad", "home posture, UR joint order; the IK branch nearest it is followed"),
+)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class RobotSetup:
     """Where one UR10e stands and what it holds (the robot of eq 30b-c).
@@ -70,109 +162,69 @@ class RobotSetup:
     home_q: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "base", _frozen(self.base, (4, 4)))
-        object.__setattr__(self, "tool", _frozen(self.tool, (4, 4)))
-        object.__setattr__(self, "home_q", _frozen(self.home_q, (6,)))
-
-
-# Scene attribute -> dotted YAML key, so validation errors name what the user wrote.
-_YAML_KEY: dict[str, str] = {
-    "mass": "box.mass",
-    "inertia": "box.inertia",
-    "box_size": "box.size",
-    "e_x": "box.com_offset",
-    "e_y": "box.com_offset",
-    "contact_radius": "contact.radius",
-    "palm_thickness": "contact.palm_thickness",
-    "R_bl": "contact.R_bl",
-    "mu": "friction.mu",
-    "safety_factor": "friction.safety_factor",
-    "friction_model": "friction.model",
-    "g": "gravity",
-    "fp_min": "limits.fp_min",
-    "fp_max": "limits.fp_max",
-    "u_max": "limits.u_max",
-    "qd_max": "limits.qd_max",
-    "qd_hw_max": "limits.qd_hw_max",
-    "k1": "weights.k1",
-    "k2": "weights.k2",
-}
-
-
-# Values that must be > 0, with the physics that says so (the error message's explanation).
-_POSITIVE: dict[str, str] = {
-    "mass": "the palms carry the weight m_b·g of a real box (kg); give its measured mass",
-    "mu": "the palms hold the box by friction alone, and with μ ≤ 0 no squeeze carries any tangential "
-          "load; give the palm-box coefficient (rubber on cardboard ≈ tan 28° = 0.53)",
-    "contact_radius": "the disc's torsional friction μ_t* = (2/3)·μ*·R vanishes with R, so nothing resists "
-                      "the torsion e_x·m_b·g/2; give the palm disc radius (m)",
-    "g": "gravity is [0, 0, -g] in F_0 (m/s²); give 9.81",
-    "fp_max": "it bounds the squeeze f_p (N), which must exceed the static minimum m_b·g/(2μ*); "
-              "give the largest squeeze the box survives",
-}
+        for name, shape in (("base", (4, 4)), ("tool", (4, 4)), ("home_q", (6,))):
+            object.__setattr__(self, name, _frozen(getattr(self, name), shape, f"robots.{self.name}.{name}"))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Scene:
     """Everything the grasp model, planner, controller and simulator share (eqs 1-16 parameters).
 
-    Units are SI (kg, m, s, N, rad). Vectors are numpy arrays, read-only.
+    Units are SI (kg, m, s, N, rad). Vectors are numpy arrays, read-only. Each parameter field is
+    declared once with its YAML key, unit, meaning and range (``PARAMS[name]``, listed below).
 
     Attributes
     ----------
-    mass : m_b, kg.
-    inertia : (3, 3) Θ_B about B in F_b, kg m².
-    box_size : (3,) box extent along x_b, y_b (grasp axis), z_b, m.
-    mu : static friction coefficient μ (tan 28°).
-    safety_factor : factor on μ used by every friction check (μ* = safety_factor·μ).
-    contact_radius : palm disc radius R, m.
-    palm_thickness : flange→contact-centre distance along the flange z, m.
-    e_x, e_y : COM misalignments of eq 16, m, in F_l.
-    R_bl : (3, 3) F_l axes (columns) in F_b.
-    g : gravity magnitude, m/s²; gravity is [0, 0, -g] in F_0.
-    friction_model : a key of ``dual_grasp.model.friction.FRICTION_MODELS``.
-    fp_min, fp_max : prestress bounds (eq 29f), N.
-    u_max : (2,) jerk bounds [s⃛ in s⁻³, f⃛_p in N s⁻³] (eq 29h).
-    qd_max : (6,) planner joint-speed limits (eq 29e), rad/s.
-    qd_hw_max : (6,) UR10e hardware joint-speed limits, rad/s.
-    k1, k2 : cost weights of eq 29a.
     left, right : the two robots.
     source : where the values came from (file path or "<dict>").
     """
 
-    mass: float
-    inertia: np.ndarray
-    box_size: np.ndarray
-    mu: float
-    safety_factor: float
-    contact_radius: float
-    palm_thickness: float
-    e_x: float
-    e_y: float
-    R_bl: np.ndarray
-    g: float
-    friction_model: str
-    fp_min: float
-    fp_max: float
-    u_max: np.ndarray
-    qd_max: np.ndarray
-    qd_hw_max: np.ndarray
-    k1: float
-    k2: float
-    left: RobotSetup
-    right: RobotSetup
+    mass: float = param("box.mass", (), "kg", "m_b, the box mass", gt=0.0,
+                        why="the palms carry the weight m_b·g of a real box (kg); give its measured mass")
+    inertia: np.ndarray = param("box.inertia", (3, 3), "kg m^2", "Θ_B, about the COM B in F_b (eq 1b)",
+                                null="a uniform-density box of box.size and box.mass")
+    box_size: np.ndarray = param("box.size", (3,), "m", "box extent along x_b, y_b (grasp axis), z_b", gt=0.0)
+    mu: float = param("friction.mu", (), "1", "μ, static palm-box friction coefficient (tan 28°)", gt=0.0,
+                      why="the palms hold the box by friction alone, and with μ ≤ 0 no squeeze carries any "
+                          "tangential load; give the palm-box coefficient (rubber on cardboard ≈ tan 28° = 0.53)")
+    safety_factor: float = param("friction.safety_factor", (), "1", "factor on μ in every check, μ* = factor·μ",
+                                 gt=0.0, le=1.0, why="μ* may only trust less friction than measured")
+    contact_radius: float = param("contact.radius", (), "m", "R, palm contact disc radius (eqs 14-15)", gt=0.0,
+                                  why="the disc's torsional friction μ_t* = (2/3)·μ*·R vanishes with R, so "
+                                      "nothing resists the torsion e_x·m_b·g/2; give the palm disc radius (m)")
+    palm_thickness: float = param("contact.palm_thickness", (), "m", "flange → palm contact centre, along the "
+                                  "flange z", ge=0.0)
+    e_x: float = param("box.com_offset", (), "m", "e_x, COM misalignment along x_l (eq 16)", index=0)
+    e_y: float = param("box.com_offset", (), "m", "e_y, COM misalignment along y_l (eq 16)", index=1)
+    R_bl: np.ndarray = param("contact.R_bl", (3, 3), "1", "F_l axes (columns) in F_b (eq 16)")
+    g: float = param("gravity", (), "m/s^2", "g; gravity is [0, 0, -g] in F_0", gt=0.0,
+                     why="gravity is [0, 0, -g] in F_0 (m/s²); give 9.81")
+    friction_model: str = param("friction.model", None, "", "no-slip condition of every check and of the planner",
+                                choices=FRICTION_MODELS,
+                                why="limit_surface couples sliding and torsion, paper keeps eqs 12c and 15 apart")
+    fp_min: float = param("limits.fp_min", (), "N", "lower prestress bound (eq 29f)", ge=0.0)
+    fp_max: float = param("limits.fp_max", (), "N", "upper prestress bound (eq 29f)", gt=0.0,
+                          why="it bounds the squeeze f_p (N), which must exceed the static minimum "
+                              "m_b·g/(2μ*); give the largest squeeze the box survives")
+    u_max: np.ndarray = param("limits.u_max", (2,), "[s^-3, N s^-3]", "bounds on the jerks of s and f_p "
+                              "(eq 29h)", gt=0.0)
+    qd_max: np.ndarray = param("limits.qd_max", (6,), "rad/s", "planner joint-speed limits (eq 29e)", gt=0.0)
+    qd_hw_max: np.ndarray = param("limits.qd_hw_max", (6,), "rad/s", "UR10e hardware joint-speed limits", gt=0.0)
+    k1: float = param("weights.k1", (), "s/N", "weight of f_p in the cost (eq 29a)", ge=0.0)
+    k2: float = param("weights.k2", (), "s/(u unit)^2", "weight of uᵀu in the cost (eq 29a)", ge=0.0)
+    left: RobotSetup = dataclasses.field()
+    right: RobotSetup = dataclasses.field()
     source: str = "<dict>"
 
     def __post_init__(self) -> None:
-        for name, shape in (("inertia", (3, 3)), ("box_size", (3,)), ("R_bl", (3, 3)), ("u_max", (2,)),
-                            ("qd_max", (6,)), ("qd_hw_max", (6,))):
-            try:
-                object.__setattr__(self, name, _frozen(getattr(self, name), shape))
-            except ValueError as exc:
-                raise ConfigError(_YAML_KEY[name], f"{exc}; give a {'x'.join(map(str, shape))} array") from None
-        for name in ("mass", "mu", "safety_factor", "contact_radius", "palm_thickness", "e_x", "e_y", "g",
-                     "fp_min", "fp_max", "k1", "k2"):
-            object.__setattr__(self, name, float(getattr(self, name)))
+        for name, p in PARAMS.items():
+            value = getattr(self, name)
+            if p.shape is None:
+                if not isinstance(value, str):
+                    raise ConfigError(p.key, f"must be a string, got {type(value).__name__} {value!r}")
+                continue
+            arr = _frozen(value, p.shape, p.key)
+            object.__setattr__(self, name, float(arr) if p.shape == () else arr)
         self._validate()
 
     # ----------------------------------------------------------------- derived values
@@ -198,24 +250,19 @@ class Scene:
 
     def robot(self, side: str) -> RobotSetup:
         """The ``RobotSetup`` of ``side`` ("left" | "right"), the j = l, r of eq 30b-c."""
-        if side not in SIDES:
-            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        _check_side(side)
         return self.left if side == "left" else self.right
 
     def r_BE(self, side: str) -> np.ndarray:
         """Contact centre E_j relative to the COM B, in F_b (eq 16), (3,) m."""
-        half = -0.5 * self.width if self._side_sign(side) > 0 else 0.5 * self.width
+        _check_side(side)
+        half = -0.5 * self.width if side == "left" else 0.5 * self.width
         return self.R_bl @ np.array([self.e_x, self.e_y, half])
 
     def R_bE(self, side: str) -> np.ndarray:
         """Palm frame orientation in F_b, (3, 3): left = R_bl (z = n_l), right = R_bl·diag(1,-1,-1) (eq 16)."""
-        return self.R_bl if self._side_sign(side) > 0 else self.R_bl @ _FLIP_RIGHT
-
-    @staticmethod
-    def _side_sign(side: str) -> int:
-        if side not in SIDES:
-            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-        return 1 if side == "left" else -1
+        _check_side(side)
+        return self.R_bl if side == "left" else self.R_bl @ _FLIP_RIGHT
 
     def with_overrides(self, **changes: Any) -> Scene:
         """A copy with some fields replaced, validated like a loaded scene (eq 1-16 parameters).
@@ -249,41 +296,26 @@ class Scene:
 
     # ----------------------------------------------------------------- validation
     def _validate(self) -> None:
-
-        for name in ("mass", "mu", "safety_factor", "contact_radius", "palm_thickness", "e_x", "e_y", "g",
-                     "fp_min", "fp_max", "k1", "k2", "inertia", "box_size", "R_bl", "u_max", "qd_max", "qd_hw_max"):
-            if not np.all(np.isfinite(getattr(self, name))):
-                raise ConfigError(_YAML_KEY[name], "must be finite (no NaN/inf)")
-        for name, why in _POSITIVE.items():
-            if getattr(self, name) <= 0:
-                raise ConfigError(_YAML_KEY[name], f"must be > 0, got {getattr(self, name)}: {why}")
-        if not 0 < self.safety_factor <= 1:
-            raise ConfigError("friction.safety_factor", f"must be in (0, 1], got {self.safety_factor}")
-        for name in ("palm_thickness", "fp_min", "k1", "k2"):
-            if getattr(self, name) < 0:
-                raise ConfigError(_YAML_KEY[name], f"must be >= 0, got {getattr(self, name)}")
+        """Each field against its declaration, then the checks that couple fields."""
+        for name, p in PARAMS.items():
+            p.check(getattr(self, name))
         if self.fp_min >= self.fp_max:
-            raise ConfigError("limits.fp_min", f"must be below limits.fp_max = {self.fp_max} N, got {self.fp_min}")
-        for name in ("box_size", "u_max", "qd_max", "qd_hw_max"):
-            if np.any(getattr(self, name) <= 0):
-                raise ConfigError(_YAML_KEY[name], f"every entry must be > 0, got {getattr(self, name).tolist()}")
+            raise ConfigError(_key("fp_min"), f"must be below {_key('fp_max')} = {self.fp_max} N, got {self.fp_min}")
         if np.any(self.qd_max > self.qd_hw_max + 1e-12):
-            raise ConfigError("limits.qd_max", f"must not exceed limits.qd_hw_max = {self.qd_hw_max.tolist()} rad/s")
+            raise ConfigError(_key("qd_max"), f"must not exceed {_key('qd_hw_max')} = {self.qd_hw_max.tolist()} "
+                                              "rad/s")
         inertia = self.inertia
         if not np.allclose(inertia, inertia.T, atol=1e-12) or np.any(np.linalg.eigvalsh(inertia) <= 0):
-            raise ConfigError("box.inertia", "must be symmetric positive definite (kg m^2, about B in F_b)")
+            raise ConfigError(_key("inertia"), "must be symmetric positive definite (kg m^2, about B in F_b)")
         eig = np.sort(np.linalg.eigvalsh(inertia))
         if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
-            raise ConfigError("box.inertia", "violates the triangle inequality of a rigid body's principal moments")
+            raise ConfigError(_key("inertia"), "violates the triangle inequality of a rigid body's principal moments")
         if not is_rotation(self.R_bl):
-            raise ConfigError("contact.R_bl", "must be a rotation matrix (orthonormal, det +1)")
+            raise ConfigError(_key("R_bl"), "must be a rotation matrix (orthonormal, det +1)")
         grasp_axis = np.flatnonzero(np.abs(self.R_bl[:, 2]) > 1 - 1e-9)
         if grasp_axis.size != 1:
-            raise ConfigError("contact.R_bl", "its third column (z_l) must be a box axis, e.g. [0, 1, 0] for y_b")
+            raise ConfigError(_key("R_bl"), "its third column (z_l) must be a box axis, e.g. [0, 1, 0] for y_b")
         self._validate_disc_on_face(int(grasp_axis[0]))
-        if self.friction_model not in FRICTION_MODELS:
-            raise ConfigError("friction.model", f"unknown model {self.friction_model!r}; "
-                                                f"use one of {', '.join(sorted(FRICTION_MODELS))}")
         for side in SIDES:
             robot = getattr(self, side)
             if not isinstance(robot, RobotSetup) or robot.name != side:
@@ -302,25 +334,45 @@ class Scene:
                 continue
             half = 0.5 * self.box_size[axis]
             if abs(e_b[axis]) + self.contact_radius > half + 1e-12:
-                raise ConfigError("box.com_offset", f"the {self.contact_radius} m contact disc at offset "
+                raise ConfigError(_key("e_x"), f"the {self.contact_radius} m contact disc at offset "
                                   f"{e_b[axis]:+.3f} m leaves the {2 * half:.3f} m face along box axis "
-                                  f"{'xyz'[axis]}; keep |offset| + contact.radius <= {half:.3f} m")
+                                  f"{'xyz'[axis]}; keep |offset| + {_key('contact_radius')} <= {half:.3f} m")
+
+
+PARAMS: dict[str, Param] = {f.name: f.metadata["param"] for f in dataclasses.fields(Scene) if "param" in f.metadata}
+"""Scene field name → its declaration, in field order."""
+
+
+def _key(name: str) -> str:
+    return PARAMS[name].key
+
+
+def _attributes_doc() -> str:
+    """numpydoc lines for every declared field, so ``help(Scene)`` shows the declarations."""
+    lines = []
+    for name, p in PARAMS.items():
+        shape = "" if not p.shape else f"{p.shape} "
+        unit = "" if p.unit in ("", "1") else f", {p.unit}"
+        rng = p.range_text()
+        extra = f"; {rng}" if rng else ""
+        extra += f"; null = {p.null}" if p.null else ""
+        lines.append(f"    {name} : {shape}{p.doc}{unit} (YAML {p.key}{extra}).")
+    return "\n".join(lines) + "\n"
+
+
+Scene.__doc__ = (Scene.__doc__ or "").rstrip() + "\n" + _attributes_doc()
 
 
 # ===================================================================== loader
-_SCHEMA: dict[str, dict[str, str]] = {
-    "box": {"size": "vec3", "mass": "number", "inertia": "matrix3|null", "com_offset": "vec2"},
-    "contact": {"radius": "number", "palm_thickness": "number", "R_bl": "matrix3"},
-    "friction": {"mu": "number", "safety_factor": "number", "model": "str"},
-    "gravity": "number",
-    "limits": {"fp_min": "number", "fp_max": "number", "u_max": "vec2", "qd_max": "vec6", "qd_hw_max": "vec6"},
-    "weights": {"k1": "number", "k2": "number"},
-    "robots": {"left": "robot", "right": "robot"},
-}
-_ROBOT_SCHEMA: dict[str, str] = {"base_xyz": "vec3", "rotation": "matrix3", "home_q": "vec6"}
-
-
-_FLOAT_MAX = sys.float_info.max
+def _yaml_tree() -> dict[str, Any]:
+    """The expected YAML structure: section → key → list of (field name, Param); top-level keys map directly."""
+    tree: dict[str, Any] = {}
+    for name, p in PARAMS.items():
+        *section, leaf = p.key.split(".")
+        node = tree.setdefault(section[0], {}) if section else tree
+        node.setdefault(leaf, []).append((name, p))
+    tree["robots"] = {side: {p.key: p for p in ROBOT_PARAMS} for side in SIDES}
+    return tree
 
 
 def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
@@ -330,9 +382,19 @@ def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
     for key in d:
         if key not in expected:
             raise ConfigError(f"{prefix}{key}", f"unknown key; allowed here: {', '.join(expected)}")
-    for key in expected:
+    for key, spec in expected.items():
         if key not in d:
-            raise ConfigError(f"{prefix}{key}", "missing key; add it (config/scene.yaml lists every key with its unit)")
+            raise ConfigError(f"{prefix}{key}", f"missing key{_describe(spec)}; add it (config/scene.yaml lists "
+                                                "every key with its unit)")
+
+
+def _describe(spec: Any) -> str:
+    """" (what, unit)" of a YAML key's declarations for a missing-key message; "" for a section."""
+    params = [p for _, p in spec] if isinstance(spec, list) else [spec] if isinstance(spec, Param) else []
+    if not params:
+        return ""
+    unit = "" if params[0].unit in ("", "1") else f", {params[0].unit}"
+    return f" ({' and '.join(p.doc for p in params)}{unit})"
 
 
 def _number(v: Any, where: str) -> float:
@@ -356,22 +418,15 @@ def _array(v: Any, where: str, shape: tuple[int, ...]) -> np.ndarray:
     return np.array([_number(x, f"{where}[{i}]") for i, x in enumerate(v)])
 
 
-def _parse(v: Any, kind: str, where: str) -> Any:
-    if kind.endswith("|null"):
-        if v is None:
-            return None
-        kind = kind[: -len("|null")]
-    if kind == "number":
-        return _number(v, where)
-    if kind == "str":
+def _parse(v: Any, p: Param, shape: tuple[int, ...] | None, where: str) -> Any:
+    """The YAML value ``v`` of ``p`` read as ``shape`` (None: a string), type errors naming ``where``."""
+    if v is None and p.null is not None:
+        return None
+    if shape is None:
         if not isinstance(v, str):
             raise ConfigError(where, f"must be a string, got {type(v).__name__} {v!r}")
         return v
-    if kind.startswith("vec"):
-        return _array(v, where, (int(kind[3:]),))
-    if kind == "matrix3":
-        return _array(v, where, (3, 3))
-    raise AssertionError(kind)
+    return _number(v, where) if shape == () else _array(v, where, shape)
 
 
 def uniform_box_inertia(mass: float, size: np.ndarray) -> np.ndarray:
@@ -388,41 +443,40 @@ def scene_from_dict(d: dict, source: str = "<dict>") -> Scene:
     ConfigError
         Naming the dotted key (e.g. ``box.mass``) that is missing, mistyped, unknown or non-physical.
     """
-    _check_keys(d, _SCHEMA, "")
-    v: dict[str, Any] = {}
-    for section, spec in _SCHEMA.items():
-        if isinstance(spec, str):
-            v[section] = _parse(d[section], spec, section)
+    tree = _yaml_tree()
+    _check_keys(d, tree, "")
+    fields: dict[str, Any] = {}
+
+    def read(node: Any, leaf: str, owners: list[tuple[str, Param]], where: str) -> None:
+        p = owners[0][1]
+        shape = p.shape if p.index is None else (len(owners),)  # fields sharing a key split its vector
+        value = _parse(node[leaf], p, shape, where)
+        for name, owner in owners:
+            fields[name] = value if owner.index is None else value[owner.index]
+
+    for section, spec in tree.items():
+        if section == "robots":
+            continue
+        if isinstance(spec, list):
+            read(d, section, spec, section)
             continue
         _check_keys(d[section], spec, section)
-        for key, kind in spec.items():
-            where = f"{section}.{key}"
-            if kind == "robot":
-                _check_keys(d[section][key], _ROBOT_SCHEMA, where)
-                v[where] = {k: _parse(d[section][key][k], t, f"{where}.{k}") for k, t in _ROBOT_SCHEMA.items()}
-            else:
-                v[where] = _parse(d[section][key], kind, where)
+        for leaf, owners in spec.items():
+            read(d[section], leaf, owners, f"{section}.{leaf}")
 
-    tool = translation_z(v["contact.palm_thickness"])
-    robots = {}
+    _check_keys(d["robots"], tree["robots"], "robots")
+    tool = translation_z(fields["palm_thickness"])
     for side in SIDES:
-        r = v[f"robots.{side}"]
+        where = f"robots.{side}"
+        _check_keys(d["robots"][side], tree["robots"][side], where)
+        r = {p.key: _parse(d["robots"][side][p.key], p, p.shape, f"{where}.{p.key}") for p in ROBOT_PARAMS}
         base = np.eye(4)
         base[:3, :3] = r["rotation"]
         base[:3, 3] = r["base_xyz"]
-        robots[side] = RobotSetup(name=side, base=base, tool=tool, home_q=r["home_q"])
-    inertia = v["box.inertia"]
-    if inertia is None:
-        inertia = uniform_box_inertia(max(v["box.mass"], 0.0), v["box.size"])
-    return Scene(
-        mass=v["box.mass"], inertia=inertia, box_size=v["box.size"], mu=v["friction.mu"],
-        safety_factor=v["friction.safety_factor"], contact_radius=v["contact.radius"],
-        palm_thickness=v["contact.palm_thickness"], e_x=v["box.com_offset"][0], e_y=v["box.com_offset"][1],
-        R_bl=v["contact.R_bl"], g=v["gravity"], friction_model=v["friction.model"],
-        fp_min=v["limits.fp_min"], fp_max=v["limits.fp_max"], u_max=v["limits.u_max"],
-        qd_max=v["limits.qd_max"], qd_hw_max=v["limits.qd_hw_max"], k1=v["weights.k1"], k2=v["weights.k2"],
-        left=robots["left"], right=robots["right"], source=source,
-    )
+        fields[side] = RobotSetup(name=side, base=base, tool=tool, home_q=r["home_q"])
+    if fields["inertia"] is None:
+        fields["inertia"] = uniform_box_inertia(max(fields["mass"], 0.0), fields["box_size"])
+    return Scene(**fields, source=source)
 
 
 def load_scene(path: str | os.PathLike | None = None) -> Scene:

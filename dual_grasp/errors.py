@@ -41,6 +41,13 @@ class ReachabilityError(DualGraspError):
         super().__init__(f"{robot} robot at s = {s:.3f}: {message}")
 
 
+class SimulatorWarning(DualGraspError, RuntimeError):
+    """MuJoCo raised a simulator warning (instability, contact buffer overflow, ...): the model left its regime.
+
+    Also a ``RuntimeError``, which it was before it joined this hierarchy, so existing handlers still catch it.
+    """
+
+
 class SolverError(DualGraspError):
     """The optimiser failed; carries the solver status."""
 

@@ -1,5 +1,6 @@
-"""Simulator model (issue 5): generated MJCF compiles and steps warning-free, matches the DH kinematics,
-F/T sensors follow the UR-driver convention, and a static hold at the planned squeeze does not creep."""
+"""Simulator model: generated MJCF compiles and steps warning-free, the compiled model carries the scene's
+and SimParams' values, matches the DH kinematics, F/T sensors follow the UR-driver convention, and a static
+hold at the planned squeeze does not creep."""
 
 from __future__ import annotations
 
@@ -8,11 +9,12 @@ import numpy as np
 import pytest
 
 from dual_grasp.app.closed_loop import hold_plan, run_closed_loop
+from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH, Arm
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES, load_scene
-from dual_grasp.sim.mjcf import build_mjcf
-from dual_grasp.sim.simulator import Simulator
+from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
+from dual_grasp.sim.simulator import Simulator, SimulatorWarning
 
 R0 = np.array([0.6, 0.0, 0.4])
 
@@ -116,3 +118,75 @@ def test_sensor_readings_signs(scene, plan):
         assert sign * (r.contact_wrench[side][:3] @ n) > 5.0, "the palm pushes the object along its own z"
         f0 = -(sim.palm_pose(side)[:3, :3] @ r.wrench[side][:3])
         np.testing.assert_allclose(f0, r.contact_wrench[side][:3], atol=0.5)
+
+
+ALTERED = dict(mass=3.1, mu=0.61, contact_radius=0.04, palm_thickness=0.03, g=9.7,
+               inertia=np.array([[0.02, 0.001, 0.0], [0.001, 0.03, 0.002], [0.0, 0.002, 0.025]]))
+
+
+@pytest.mark.parametrize("altered", [False, True], ids=["shipped", "altered"])
+def test_compiled_model_carries_the_scene_and_params(scene, altered):
+    """Counts, masses, geom sizes, friction, softness, gains and the keyframe of the compiled model."""
+    sc = scene.with_overrides(**ALTERED) if altered else scene
+    p = SimParams(timestep=0.001, pad_mass=0.25, cap_radius=0.2, contact_solref=(0.003, 0.9)) if altered \
+        else SimParams()
+    plan = hold_plan(sc, R0, np.zeros(3), 30.0, duration=0.1)
+    box = np.eye(4)
+    box[:3, :3] = rot_xyz((0.1, 0.0, -0.2))
+    box[:3, 3] = R0
+    q = {"left": plan.samples.q_left[0], "right": plan.samples.q_right[0]}
+    m = mujoco.MjModel.from_xml_string(build_mjcf(sc, UR10E_DH, box, q["left"], q["right"], p))
+    # world + per arm (base, 6 links, F/T body, pad) + box; per arm 6 hinges + 4 pad joints, + free joint
+    assert (m.nbody, m.njnt, m.nu, m.npair, m.nsensor, m.neq, m.nkey) == (20, 21, 12, 2, 4, 1, 1)
+    assert m.opt.timestep == p.timestep
+    np.testing.assert_array_equal(m.opt.gravity, [0.0, 0.0, -sc.g])
+
+    def body(name):
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def geom(name):
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    b = body("box")
+    assert m.body_mass[b] == pytest.approx(sc.mass, rel=1e-12)
+    np.testing.assert_allclose(np.sort(m.body_inertia[b]), np.linalg.eigvalsh(sc.inertia), rtol=1e-8)
+    np.testing.assert_allclose(m.geom_size[geom("box")], np.asarray(sc.box_size) / 2, rtol=1e-10)
+    for side in SIDES:
+        for i in range(6):
+            assert m.body_mass[body(f"{side}_link{i + 1}")] == pytest.approx(p.link_mass[i], rel=1e-12)
+        assert m.body_mass[body(f"{side}_ft")] == pytest.approx(p.palm_mass, rel=1e-12)
+        assert m.body_mass[body(f"{side}_pad")] == pytest.approx(p.pad_mass, rel=1e-12)
+        np.testing.assert_allclose(m.geom_size[geom(f"{side}_palm"), :2], [sc.contact_radius, sc.palm_thickness / 2],
+                                   rtol=1e-10)
+        assert m.geom_size[geom(f"{side}_pad_cap"), 0] == p.cap_radius
+        pair = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PAIR, f"{side}_contact")
+        np.testing.assert_allclose(m.pair_friction[pair], [sc.mu, sc.mu, 2 / 3 * sc.mu * sc.contact_radius,
+                                                           1e-4, 1e-4], rtol=1e-9)
+        np.testing.assert_allclose(m.pair_solref[pair], p.contact_solref)
+        np.testing.assert_allclose(m.pair_solimp[pair], p.contact_solimp)
+        for name, k in (("shear_x", p.pad_k_shear), ("shear_y", p.pad_k_shear), ("normal", p.pad_k_normal),
+                        ("twist", p.pad_k_twist)):
+            assert m.jnt_stiffness[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{side}_pad_{name}")] == k
+        act = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{side}_{j}_vel") for j in JOINT_NAMES]
+        np.testing.assert_array_equal(m.actuator_gainprm[act, 0], p.kv)
+        np.testing.assert_array_equal(m.actuator_forcerange[act, 1], p.force_range)
+        adr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{side}_{j}")] for j in JOINT_NAMES]
+        np.testing.assert_allclose(m.key_qpos[0, adr], q[side], atol=1e-9)
+    np.testing.assert_allclose(m.eq_solref[0], p.support_solref)
+    box_adr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "box_free")]
+    np.testing.assert_allclose(m.key_qpos[0, box_adr:box_adr + 3], R0, atol=1e-9)
+
+
+def test_bad_dh_table_is_a_config_error(scene, plan):
+    with pytest.raises(ConfigError, match=r"^dh: must have 6 rows"):
+        build_mjcf(scene, {"a": [0.0] * 5, "d": [0.0] * 5, "alpha": [0.0] * 5}, np.eye(4),
+                   plan.samples.q_left[0], plan.samples.q_right[0])
+    with pytest.raises(ConfigError, match=r"^dh: missing"):
+        build_mjcf(scene, {"a": [0.0] * 6}, np.eye(4), plan.samples.q_left[0], plan.samples.q_right[0])
+
+
+def test_simulator_warning_is_a_project_error():
+    from dual_grasp import sim
+
+    assert sim.SimulatorWarning is SimulatorWarning
+    assert issubclass(SimulatorWarning, DualGraspError) and issubclass(SimulatorWarning, RuntimeError)

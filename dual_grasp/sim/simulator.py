@@ -19,13 +19,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from dual_grasp.errors import SimulatorWarning
 from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 
-
-class SimulatorWarning(RuntimeError):
-    """MuJoCo raised a simulator warning (instability, contact buffer overflow, ...)."""
+__all__ = ["Readings", "Simulator", "SimulatorWarning"]
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Robustness rows 1-4 and 12 (issue 7, docs/robustness.md): bad files and impossible requests.
+"""Robustness rows 1-4 and 12 (docs/robustness.md): bad files and impossible requests.
 
 Every case goes through the entry point a user runs, ``dual-grasp plan`` (``cli.main``, and
 once the installed console script as a subprocess), with the real loaders and planner: exit

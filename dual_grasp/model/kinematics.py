@@ -23,7 +23,7 @@ from dual_grasp.errors import ReachabilityError
 from dual_grasp.model.palms import PalmMotion, palm_motion
 from dual_grasp.model.scene import RobotSetup
 
-__all__ = ["UR10E_DH", "Arm", "PalmMotion", "ik_dh", "nearest_branch", "nearest_solution", "palm_motion", "track_ik"]
+__all__ = ["UR10E_DH", "Arm", "PalmMotion", "ik_dh", "nearest_solution", "palm_motion", "track_ik"]
 
 UR10E_DH: dict[str, tuple[float, ...]] = {
     "d": (0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655),
@@ -232,12 +232,6 @@ def _nearest(solutions: np.ndarray, q_ref: np.ndarray) -> tuple[int, np.ndarray]
         return None
     k = int(np.nanargmin(dist))
     return k, shifted[k]
-
-
-def nearest_branch(solutions: np.ndarray, q_ref: np.ndarray) -> int | None:
-    """Index of the row of ``solutions`` (k, 6) nearest ``q_ref`` (6,) modulo 2π; None if all NaN (eq 29c)."""
-    found = _nearest(solutions, q_ref)
-    return None if found is None else found[0]
 
 
 def nearest_solution(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray | None:

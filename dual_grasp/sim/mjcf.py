@@ -154,7 +154,7 @@ def _pad(ft: ET.Element, side: str, scene: Scene, p: SimParams) -> None:
         _el(pad, "joint", name=f"{side}_pad_{name}", type="slide", axis=axis, stiffness=k, damping=c)
     _el(pad, "joint", name=f"{side}_pad_twist", type="hinge", axis=(0, 0, 1), stiffness=p.pad_k_twist,
         damping=p.pad_d_twist)
-    # the cap's lowest point is the pad origin, so the touch point is the palm centre E
+    # the sphere's +z pole is the pad origin, so the box is touched at the palm centre E
     _el(pad, "geom", name=f"{side}_pad_cap", type="sphere", pos=[0.0, 0.0, -p.cap_radius], size=p.cap_radius,
         mass=0, contype=0, conaffinity=0, group=3, rgba="0.1 0.1 0.1 0.2")
     _el(pad, "site", name=f"{side}_contact", size=0.004)

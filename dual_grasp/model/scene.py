@@ -41,7 +41,7 @@ class Param:
     ----------
     key : dotted YAML key, e.g. ``"box.mass"``; every ``ConfigError`` about the value names it.
     shape : () for a number, (n,) or (n, m) for an array, None for a string.
-    unit : SI unit as config/scene.yaml writes it ("1" when dimensionless).
+    unit : SI unit as config/scene.yaml writes it ("1" when dimensionless, "" for a string).
     doc : what the value is (paper symbol and equation).
     gt, ge, le : valid range, value > gt, >= ge, <= le (each entry of an array); None = unbounded.
     why : why the range holds and what to give instead, appended to a range error.
@@ -64,11 +64,13 @@ class Param:
 
     def range_text(self) -> str | None:
         """The valid range as the error text writes it ("> 0", ">= 0", "in (0, 1]"), None if unbounded."""
-        low = f"({self.gt:g}" if self.gt is not None else f"[{self.ge:g}" if self.ge is not None else None
-        if low is not None and self.le is not None:
+        if self.le is not None and (self.gt is not None or self.ge is not None):
+            low = f"({self.gt:g}" if self.gt is not None else f"[{self.ge:g}"
             return f"in {low}, {self.le:g}]"
-        if low is not None:
-            return f"{'>' if low[0] == '(' else '>='} {low[1:]}"
+        if self.gt is not None:
+            return f"> {self.gt:g}"
+        if self.ge is not None:
+            return f">= {self.ge:g}"
         return None if self.le is None else f"<= {self.le:g}"
 
     def in_range(self, value: np.ndarray | float) -> bool:
@@ -101,14 +103,14 @@ def param(key: str, shape: tuple[int, ...] | None, unit: str, doc: str, **limits
     return dataclasses.field(metadata={"param": Param(key, shape, unit, doc, **limits)})
 
 
-def _frozen(a: Any, shape: tuple[int, ...] | None, key: str) -> np.ndarray:
+def _frozen(a: Any, shape: tuple[int, ...], key: str) -> np.ndarray:
     """A read-only float copy of ``a`` (so frozen dataclasses really are immutable); errors name ``key``."""
     try:
         arr = np.array(a, dtype=float)
     except (TypeError, ValueError):
         raise ConfigError(key, f"must be {'a number' if shape == () else 'numbers'}, got {type(a).__name__} "
                                f"{a!r:.40}") from None
-    if shape is not None and arr.shape != shape:
+    if arr.shape != shape:
         raise ConfigError(key, f"expected shape {shape}, got {arr.shape}; give a {'x'.join(map(str, shape))} array")
     arr.setflags(write=False)
     return arr

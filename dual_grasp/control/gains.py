@@ -1,11 +1,18 @@
-"""Admittance gains and phase timings of one controller, loaded from ``config/admittance.yaml``."""
+"""Admittance gains and phase timings of one controller, loaded from ``config/admittance.yaml``.
+
+Each gain is declared once in :data:`GAINS` (YAML key, attribute, type, shipped value, unit, range,
+meaning); the loader, the checks of :class:`AdmittanceGains` and their error texts all read it, so an
+error names the key as written in the YAML file and says what value is allowed.
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import yaml
@@ -13,16 +20,136 @@ import yaml
 from dual_grasp.errors import ConfigError
 from dual_grasp.resources import config_path
 
+Kind = Literal["number", "diagonal", "pair"]
+"""How a gain is written and stored: a number (float); the diagonal of a 3×3 matrix in the palm frame,
+3 numbers (read-only (3,) array); 2 numbers (tuple)."""
+
+_LENGTH = {"number": 0, "diagonal": 3, "pair": 2}
+_TYPE_TEXT = {"number": "a finite number {range}", "diagonal": "a list of 3 finite numbers [x, y, z], each {range}",
+              "pair": "a list of 2 finite numbers, each {range}"}
+
+
+@dataclass(frozen=True)
+class Gain:
+    """Declaration of one gain.
+
+    Attributes
+    ----------
+    key : YAML key, dotted inside a section (``translational.M``).
+    attr : attribute of :class:`AdmittanceGains`.
+    kind : how it is written and stored (:data:`Kind`).
+    default : shipped value (number, or a tuple of 3 or 2 numbers).
+    unit : SI unit(s), as the YAML comments write them.
+    minimum : every number must be above it (``strict``) or at least it.
+    strict : True: > minimum; False: ≥ minimum.
+    description : what it does.
+    """
+
+    key: str
+    attr: str
+    kind: Kind
+    default: float | tuple[float, ...]
+    unit: str
+    minimum: float
+    strict: bool
+    description: str
+
+    @property
+    def range_text(self) -> str:
+        """The allowed range, e.g. ``"> 0"``."""
+        return f"{'>' if self.strict else '>='} {self.minimum:g}"
+
+    def error(self, problem: str) -> ConfigError:
+        """A ConfigError naming :attr:`key`: ``problem``, then what the value must be."""
+        shipped = list(self.default) if isinstance(self.default, tuple) else self.default
+        must = _TYPE_TEXT[self.kind].format(range=self.range_text)
+        unit = "" if self.unit == "1" else f" in {self.unit}"
+        return ConfigError(self.key, f"{problem}; must be {must}{unit} ({self.description}); "
+                                     f"shipped value: {shipped}")
+
+    def convert(self, value: Any) -> float | np.ndarray | tuple[float, ...]:
+        """``value`` checked and stored as :attr:`kind` says; ConfigError naming :attr:`key` if it is not valid."""
+        n = _LENGTH[self.kind]
+        if n == 0:
+            if not _is_number(value):
+                raise self.error(f"got {value!r}")
+            items = [value]
+        else:
+            if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray) or len(value) != n:
+                raise self.error(f"got {value!r}")
+            items = list(value)
+            if not all(_is_number(x) for x in items):
+                raise self.error(f"got {value!r}")
+        vals = [float(x) for x in items]
+        if not all(math.isfinite(x) and (x > self.minimum if self.strict else x >= self.minimum) for x in vals):
+            raise self.error(f"got {value!r}")
+        if self.kind == "number":
+            return vals[0]
+        if self.kind == "pair":
+            return tuple(vals)
+        a = np.array(vals)
+        a.setflags(write=False)
+        return a
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+GAINS: tuple[Gain, ...] = (
+    Gain("translational.M", "M_t", "diagonal", (200.0, 200.0, 50.0), "kg", 0.0, True,
+         "virtual mass of eq 31a (eq 33a), palm frame: x, y tangential, z = palm normal"),
+    Gain("translational.D", "D_t", "diagonal", (2400.0, 2400.0, 3600.0), "N s/m", 0.0, False,
+         "virtual damping of eq 31a (eq 33c)"),
+    Gain("translational.K", "K_t", "diagonal", (500.0, 500.0, 100.0), "N/m", 0.0, False,
+         "virtual stiffness of eq 31a (eq 33e)"),
+    Gain("rotational.M", "M_r", "diagonal", (15.0, 15.0, 15.0), "kg m^2", 0.0, True,
+         "virtual inertia of eq 31b (eq 33b)"),
+    Gain("rotational.D", "D_r", "diagonal", (1200.0, 1200.0, 1200.0), "N m s/rad", 0.0, False,
+         "virtual damping of eq 31b (eq 33d)"),
+    Gain("rotational.K", "K_r", "diagonal", (400.0, 400.0, 400.0), "N m/rad", 0.0, False,
+         "virtual stiffness of the quaternion term of eq 32 (eq 33f)"),
+    Gain("pose_feedback", "k_pose", "number", 20.0, "1/s", 0.0, True,
+         "gain on the commanded-minus-measured palm pose added to the commanded twist"),
+    Gain("presqueeze_time", "presqueeze_time", "number", 3.0, "s", 0.0, True,
+         "pre-squeeze phase before s = 0: ramp, then settle"),
+    Gain("squeeze_ramp_time", "squeeze_ramp_time", "number", 2.0, "s", 0.0, True,
+         "ramp of the internal force 0 -> f_p(0) at the start of the pre-squeeze, at most presqueeze_time"),
+    Gain("release_time", "release_time", "number", 1.0, "s", 0.0, True,
+         "ramp of the internal force to 0 on release"),
+    Gain("stale_timeout", "stale_timeout", "number", 0.020, "s", 0.0, True,
+         "a joint-state or wrench input older than this is a fault"),
+    Gain("start_tolerance", "start_tolerance", "pair", (0.005, 0.05), "m, rad", 0.0, True,
+         "palm pose error allowed when the pre-squeeze starts"),
+    Gain("slip_ratio", "slip_ratio", "number", 1.0, "1", 0.0, True,
+         "measured |f_T| / (mu f_N) above which a palm counts as slipping"),
+    Gain("detect_time", "detect_time", "number", 0.05, "s", 0.0, True,
+         "how long slip or crushing must last before the controller reacts"),
+    Gain("crush_margin", "crush_margin", "number", 5.0, "N", 0.0, True,
+         "estimated internal force above the plan's fp_max by more than this is crushing"),
+)
+"""Every gain of ``admittance.yaml``, in file order."""
+
+_BY_ATTR = {g.attr: g for g in GAINS}
+
+
+def _shipped(attr: str) -> Any:
+    return _BY_ATTR[attr].default
+
 
 @dataclass(frozen=True)
 class AdmittanceGains:
-    """Gains of eq 31 (the paper's values are eq 33) and the controller's timings.
+    """Gains of eq 31 (the paper's values are eq 33) and the controller's timings (declared in :data:`GAINS`).
+
+    Defaults are the shipped values; every value is checked on construction (also by
+    ``dataclasses.replace``), a ConfigError naming its YAML key.
 
     Attributes
     ----------
     M_t, D_t, K_t : (3,) kg, N s/m, N/m — translational admittance, palm frame (eq 31a).
     M_r, D_r, K_r : (3,) kg m², N m s/rad, N m/rad — rotational admittance, palm frame (eq 31b).
-    k_pose : 1/s, feedback gain of the commanded-minus-measured palm pose into the commanded twist.
+    k_pose : 1/s, feedback gain of the commanded-minus-measured palm pose into the commanded twist
+        (YAML ``pose_feedback``).
     presqueeze_time : s, pre-squeeze duration before s = 0.
     squeeze_ramp_time : s, duration of the 0 → f_p(0) ramp at the start of the pre-squeeze.
     release_time : s, duration of the f_p → 0 ramp on release.
@@ -33,71 +160,63 @@ class AdmittanceGains:
     crush_margin : N, measured internal force above the plan's fp_max by more than this is crushing.
     """
 
-    M_t: np.ndarray
-    D_t: np.ndarray
-    K_t: np.ndarray
-    M_r: np.ndarray
-    D_r: np.ndarray
-    K_r: np.ndarray
-    k_pose: float = 20.0
-    presqueeze_time: float = 3.0
-    squeeze_ramp_time: float = 2.0
-    release_time: float = 1.0
-    stale_timeout: float = 0.020
-    start_tolerance: tuple[float, float] = (0.005, 0.05)
-    slip_ratio: float = 1.0
-    detect_time: float = 0.05
-    crush_margin: float = 5.0
+    M_t: np.ndarray = _shipped("M_t")
+    D_t: np.ndarray = _shipped("D_t")
+    K_t: np.ndarray = _shipped("K_t")
+    M_r: np.ndarray = _shipped("M_r")
+    D_r: np.ndarray = _shipped("D_r")
+    K_r: np.ndarray = _shipped("K_r")
+    k_pose: float = _shipped("k_pose")
+    presqueeze_time: float = _shipped("presqueeze_time")
+    squeeze_ramp_time: float = _shipped("squeeze_ramp_time")
+    release_time: float = _shipped("release_time")
+    stale_timeout: float = _shipped("stale_timeout")
+    start_tolerance: tuple[float, float] = _shipped("start_tolerance")
+    slip_ratio: float = _shipped("slip_ratio")
+    detect_time: float = _shipped("detect_time")
+    crush_margin: float = _shipped("crush_margin")
 
     def __post_init__(self) -> None:
-        for name in ("M_t", "D_t", "K_t", "M_r", "D_r", "K_r"):
-            a = np.array(getattr(self, name), dtype=float)
-            if a.shape != (3,) or not np.all(np.isfinite(a)):
-                raise ConfigError(_KEY[name], "must be 3 finite numbers")
-            if np.any(a < 0) or (name[0] == "M" and np.any(a <= 0)):
-                raise ConfigError(_KEY[name], "masses must be > 0, damping and stiffness >= 0")
-            a.setflags(write=False)
-            object.__setattr__(self, name, a)
-        for name in ("k_pose", "presqueeze_time", "squeeze_ramp_time", "release_time", "stale_timeout",
-                     "slip_ratio", "detect_time", "crush_margin"):
-            v = getattr(self, name)
-            if not math.isfinite(v) or v <= 0:
-                raise ConfigError(name, f"must be a finite number > 0, got {v}")
+        for g in GAINS:
+            object.__setattr__(self, g.attr, g.convert(getattr(self, g.attr)))
         if self.squeeze_ramp_time > self.presqueeze_time:
-            raise ConfigError("squeeze_ramp_time", f"must not exceed presqueeze_time = {self.presqueeze_time} s")
-
-
-_KEY = {"M_t": "translational.M", "D_t": "translational.D", "K_t": "translational.K",
-        "M_r": "rotational.M", "D_r": "rotational.D", "K_r": "rotational.K"}
-_SCALARS = ("pose_feedback", "presqueeze_time", "squeeze_ramp_time", "release_time", "stale_timeout",
-            "slip_ratio", "detect_time", "crush_margin")
+            raise ConfigError("squeeze_ramp_time", f"must not exceed presqueeze_time = {self.presqueeze_time} s; "
+                                                   f"lower squeeze_ramp_time or raise presqueeze_time")
 
 
 def gains_from_dict(d: Any) -> AdmittanceGains:
-    """Validate the YAML structure of ``admittance.yaml`` into gains; ConfigError names the bad key."""
-    expected = {"translational", "rotational", "start_tolerance", *_SCALARS}
+    """Validate the YAML structure of ``admittance.yaml`` into gains; ConfigError names the bad key.
+
+    Every key of :data:`GAINS` is required (``translational.M`` is key ``M`` of the mapping
+    ``translational``); unknown keys are errors.
+    """
+    sections: dict[str, list[str]] = {}
+    for g in GAINS:
+        if "." in g.key:
+            part, sub = g.key.split(".")
+            sections.setdefault(part, []).append(sub)
+    top = [g.key.split(".")[0] for g in GAINS]
+    allowed = ", ".join(dict.fromkeys(top))
     if not isinstance(d, dict):
-        raise ConfigError("<root>", f"must be a mapping with keys {', '.join(sorted(expected))}")
+        raise ConfigError("<root>", f"must be a mapping with the keys {allowed}")
     for key in d:
-        if key not in expected:
-            raise ConfigError(key, f"unknown key; allowed: {', '.join(sorted(expected))}")
-    for key in expected:
-        if key not in d:
-            raise ConfigError(key, "missing key")
-    mats = {}
-    for part, suffix in (("translational", "t"), ("rotational", "r")):
-        sec = d[part]
-        if not isinstance(sec, dict) or set(sec) != {"M", "D", "K"}:
-            raise ConfigError(part, "must have exactly the keys M, D, K (3 numbers each)")
-        for k in "MDK":
-            mats[f"{k}_{suffix}"] = _numbers(sec[k], f"{part}.{k}", 3)
-    scal = {k: _numbers(d[k], k, None) for k in _SCALARS}
-    tol = _numbers(d["start_tolerance"], "start_tolerance", 2)
-    return AdmittanceGains(**mats, k_pose=scal["pose_feedback"], presqueeze_time=scal["presqueeze_time"],
-                           squeeze_ramp_time=scal["squeeze_ramp_time"], release_time=scal["release_time"],
-                           stale_timeout=scal["stale_timeout"], detect_time=scal["detect_time"],
-                           crush_margin=scal["crush_margin"],
-                           start_tolerance=(float(tol[0]), float(tol[1])), slip_ratio=scal["slip_ratio"])
+        if key not in top:
+            raise ConfigError(str(key), f"unknown key; allowed: {allowed}")
+    for part, subs in sections.items():
+        sec = d.get(part)
+        if not isinstance(sec, dict):
+            raise ConfigError(part, f"missing or not a mapping; must have the keys {', '.join(subs)}")
+        for sub in sec:
+            if sub not in subs:
+                raise ConfigError(f"{part}.{sub}", f"unknown key; allowed in {part}: {', '.join(subs)}")
+    values = {}
+    for g in GAINS:
+        part, _, sub = g.key.rpartition(".")
+        sec = d[part] if part else d
+        if sub not in sec:
+            raise g.error("missing key")
+        values[g.attr] = sec[sub]
+    return AdmittanceGains(**values)
 
 
 def load_gains(path: str | os.PathLike[str] | None = None) -> AdmittanceGains:
@@ -111,13 +230,3 @@ def load_gains(path: str | os.PathLike[str] | None = None) -> AdmittanceGains:
     except yaml.YAMLError as exc:
         raise ConfigError(os.fspath(file), f"not valid YAML ({str(exc).splitlines()[0]})") from None
     return gains_from_dict(d)
-
-
-def _numbers(v: Any, key: str, n: int | None) -> Any:
-    vals = v if n is not None else [v]
-    if not isinstance(vals, list) or (n is not None and len(vals) != n):
-        raise ConfigError(key, f"must be a list of {n} numbers")
-    for x in vals:
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise ConfigError(key, f"must be finite numbers, got {x!r}")
-    return [float(x) for x in vals] if n is not None else float(v)

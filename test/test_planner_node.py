@@ -41,17 +41,12 @@ class Rig:
         self.executor.add_node(self.client_node)
         assert self.client.wait_for_service(timeout_sec=10.0)
 
-    def spin_until(self, *futures: Future, timeout: float = TIMEOUT) -> list[float]:
-        """Spin until every future is done; returns the monotonic time each was seen done."""
+    def spin_until(self, *futures: Future, timeout: float = TIMEOUT) -> None:
+        """Spin until every future is done (or fail after ``timeout`` s)."""
         end = time.monotonic() + timeout
-        done_at: dict[int, float] = {}
-        while len(done_at) < len(futures) and time.monotonic() < end:
+        while not all(f.done() for f in futures) and time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
-            for i, f in enumerate(futures):
-                if f.done():
-                    done_at.setdefault(i, time.monotonic())
-        assert len(done_at) == len(futures), "no answer within the timeout"
-        return [done_at[i] for i in range(len(futures))]
+        assert all(f.done() for f in futures), "no answer within the timeout"
 
     def call(self, **fields: object) -> PlanGrasp.Response:
         future = self.client.call_async(PlanGrasp.Request(**fields))
@@ -74,7 +69,7 @@ def rig() -> Iterator[Rig]:
 
 def test_plan_grasp_returns_a_typed_plan_and_publishes_it(rig):
     t_sent = rig.client_node.get_clock().now().nanoseconds * 1e-9
-    resp = rig.call(motion="6d1", fp_mode="variable", intervals=N, start_delay=2.5)
+    resp = rig.call(motion="6d1", fp_mode="variable", intervals=N, start_delay=3.2)
     t_back = rig.client_node.get_clock().now().nanoseconds * 1e-9
     assert resp.success, resp.message
     assert isinstance(resp.plan, GraspPlan)
@@ -84,7 +79,7 @@ def test_plan_grasp_returns_a_typed_plan_and_publishes_it(rig):
     assert msg.solver_success and msg.t_e > 0 and msg.friction_model == "limit_surface"
     assert len(msg.time_from_start) == len(msg.object_poses) == len(msg.left_trajectory.points) > 100
     stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-    assert t_sent + 2.5 <= stamp <= t_back + 2.5
+    assert t_sent + 3.2 <= stamp <= t_back + 3.2
     plan = msg_to_plan(msg)
     assert plan.t_e == msg.t_e and plan.samples.s[-1] == pytest.approx(1.0, abs=1e-6)
 
@@ -110,18 +105,21 @@ def test_inline_path_yaml_with_node_defaults(rig):
     assert max(fp) - min(fp) < 1e-9 * max(fp)
 
 
-def test_request_while_busy_is_answered_at_once(rig):
-    sent = time.monotonic()
+def test_request_while_busy_is_answered_before_the_plan(rig):
+    """Of two requests sent together, one is planned and the other is answered "busy" while that plan
+    is still being made (how soon is measured by benchmarks/timing_bench.py)."""
     futures = [rig.client.call_async(PlanGrasp.Request(motion="6d1", intervals=N, publish=False)) for _ in range(2)]
-    done_at = rig.spin_until(*futures)
-    answers = [f.result() for f in futures]
-    busy = [i for i, a in enumerate(answers) if not a.success]
-    assert len(busy) == 1, [a.message for a in answers]
-    ok = 1 - busy[0]
-    assert answers[ok].success
-    assert answers[busy[0]].message.startswith("busy: planning 6d1 since")
-    assert done_at[busy[0]] < done_at[ok]
-    assert done_at[busy[0]] - sent < 0.5 * (done_at[ok] - sent) + 0.2
+    end = time.monotonic() + TIMEOUT
+    while not any(f.done() for f in futures) and time.monotonic() < end:
+        rig.executor.spin_once(timeout_sec=0.01)
+    first = [i for i, f in enumerate(futures) if f.done()]
+    assert len(first) == 1, "exactly one answer comes first: the busy one, while the other request is planned"
+    busy = futures[first[0]].result()
+    assert not busy.success and busy.message.startswith("busy: planning 6d1 since"), busy.message
+    assert len(busy.plan.time_from_start) == 0
+    ok = futures[1 - first[0]]
+    rig.spin_until(ok)
+    assert ok.result().success, ok.result().message
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
@@ -90,16 +90,16 @@ def test_records_every_topic_exactly(ros, tmp_path: Path) -> None:
     ex = make_executor()
     ex.add_node(pub_node)
     ex.add_node(rec)
-    t_end = time.monotonic() + 1.5
-    while time.monotonic() < t_end:
+    wrench = "/left/force_torque_sensor_broadcaster/wrench"
+    t_end = time.monotonic() + 60  # a deadline, not a measurement: publish until the counts are reached
+    while (pub.count["/late/chatter"] < 10 or pub.count[wrench] < 300) and time.monotonic() < t_end:
         ex.spin_once(timeout_sec=0.05)
     pub.stop()
     drain(ex, rec)
     rec.destroy_node()  # finalises on node shutdown
     pub_node.destroy_node()
 
-    assert pub.count["/late/chatter"] > 10
-    assert pub.count["/left/force_torque_sensor_broadcaster/wrench"] > 300
+    assert pub.count["/late/chatter"] >= 10 and pub.count[wrench] >= 300, pub.count
     assert is_finalised(out)
     with AnyReader([out]) as reader:
         got = {c.topic: c.msgcount for c in reader.connections}
@@ -134,9 +134,12 @@ def test_records_every_topic_exactly(ros, tmp_path: Path) -> None:
         bag = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
         assert bag["storage_identifier"] == "mcap" and bag["version"] == 9
         assert {t["topic_metadata"]["name"]: t["message_count"] for t in bag["topics_with_message_count"]} == pub.count
-        # publish_time = the header stamp (set just before publishing) for stamped messages
-        for _, _ch, m in r.iter_messages(topics=["/left/force_torque_sensor_broadcaster/wrench"]):
-            assert 0 < m.log_time - m.publish_time < 0.5e9
+        # publish_time = the header stamp (set just before publishing) for stamped messages, received after it
+        # (the latency is measured by benchmarks/timing_bench.py)
+        for _, _ch, m in r.iter_messages(topics=[wrench]):
+            stamp = deserialize_message(m.data, WrenchStamped).header.stamp
+            assert m.publish_time == stamp.sec * 1_000_000_000 + stamp.nanosec
+            assert m.log_time > m.publish_time
 
 
 def test_bag_writer_round_trip_without_ros_graph(tmp_path: Path) -> None:

@@ -200,7 +200,13 @@ def test_analyze_ground_truth_bag(plan, tmp_path: Path) -> None:
     assert m["rdd_max"] == pytest.approx(p["rdd_max"], rel=0.1)
     assert m["t_e_achieved"] == pytest.approx(plan.t_e + 0.004, abs=1e-6)
     assert [x[2] for x in m["transitions"] if x[1] == "left"] == ["PRESQUEEZE", "EXECUTING", "HOLDING"]
-    for f in ("palm_forces.png", "net_force.png", "joint_ratios.png"):
+    # one verdict, the same in metrics.json, at the top of report.md and printed
+    v = m["verdict"]
+    assert v["held"] is True and v["text"].startswith("box held: yes (")
+    assert report.splitlines()[2] == "**Box held: yes** — " + "; ".join(v["reasons"]) + "."
+    assert m["slip_flags"] == {side: {"onsets": 0, "flagged_s": 0.0, "first_t": None} for side in ("left", "right")}
+    assert "controller slip flag (its F/T friction estimate, not ground truth): left never set" in report
+    for f in (f"3d1_constant_{plan.params.friction_model}_{k}.png" for k in ("palm_forces", "net_force", "joint_ratios")):
         assert (tmp_path / "out" / f).stat().st_size > 10_000
 
 
@@ -224,6 +230,8 @@ def test_analyze_ft_only_bag_with_plan_file(plan, tmp_path: Path) -> None:
     model = _interp(raw["t"][msk], plan.samples.t, plan.samples.f_left + plan.samples.f_right)
     err = raw["left"]["f_l"][msk] + raw["right"]["f_l"][msk] - model
     assert m["net_force_rms"] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).tolist(), abs=1e-6)
+    assert m["verdict"]["held"] is True
+    assert "palm-to-box motion not checked (no object pose recorded)" in m["verdict"]["reasons"]
 
 
 def test_analyze_bad_input_one_line_exit_2(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from dual_grasp.app.simulate import simulate
 from dual_grasp.cli import main
 from dual_grasp.model.path import motion_path
 from dual_grasp.model.scene import SIDES, load_scene
@@ -28,13 +29,30 @@ def run(plan_file, tmp_path_factory):
     return out
 
 
+def _verdicts(out):
+    """The verdict as metrics.json, report.md (its top line) and summary.txt (its second line) hold it."""
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    report = (out / "report.md").read_text(encoding="utf-8").splitlines()
+    summary = (out / "summary.txt").read_text(encoding="utf-8").splitlines()
+    return m, report[2], summary[1]
+
+
 def test_simulate_writes_report_metrics_summary_and_plots(run, capsys):
-    for name in ("report.md", "metrics.json", "summary.txt", "palm_forces.png", "net_force.png", "joint_ratios.png"):
+    plots = [f"3d1_constant_limit_surface_{k}.png" for k in ("palm_forces", "net_force", "joint_ratios")]
+    for name in ("report.md", "metrics.json", "summary.txt", *plots):
         assert (run / name).is_file() and (run / name).stat().st_size > 0, name
     m = json.loads((run / "metrics.json").read_text(encoding="utf-8"))
     cl = m["closed_loop"]
     assert cl["aborted"] == 0.0 and cl["inside_cone"] == 1.0
     assert cl["slip_mm"] < 5.0
+    m, top, line = _verdicts(run)
+    v = m["verdict"]
+    assert v["held"] is True, v
+    assert line == v["text"] and top == "**Box held: yes** — " + "; ".join(v["reasons"]) + "."
+    assert max(m["palms"][side]["true_slip_mm"] for side in SIDES) == pytest.approx(cl["slip_mm"])
+    for side in SIDES:
+        palm = m["palms"][side]
+        assert palm["outside_cone"] == 0 and palm["cone_samples"] > palm["samples"]  # the hold is in the window
     assert m["t_e_achieved"] == pytest.approx(m["t_e"], abs=0.02)  # EXECUTING -> HOLDING from the state series
     for side in SIDES:
         palm = m["palms"][side]
@@ -44,9 +62,31 @@ def test_simulate_writes_report_metrics_summary_and_plots(run, capsys):
         assert palm["eps_med"] == pytest.approx(cl[f"eps_med_{side}"], abs=0.05)
         assert abs(palm["eps_med"]) < 5.0
     summary = (run / "summary.txt").read_text(encoding="utf-8")
-    assert "friction cone (true mu): inside at every held sample; controller aborted: no" in summary
-    assert [ln.split()[0] for ln in summary.splitlines()[2:4]] == list(SIDES)
+    assert [ln.split()[0] for ln in summary.splitlines()[3:5]] == list(SIDES)
     assert "Table 3" in (run / "report.md").read_text(encoding="utf-8")
+
+
+def test_a_paper_friction_plan_is_not_held_and_every_file_says_so(tmp_path):
+    """--friction paper bounds sliding and torsion apart; the flat palm's coupled limit is exceeded and the box slips.
+
+    The summary's cone counts are the report's (same window, same ratio): they cannot disagree.
+    """
+    plan = plan_grasp(load_scene(), motion_path("3d1"), "constant",
+                      PlanOptions(intervals=16, refine=False, friction_model="paper"))
+    f = tmp_path / "plan.json"
+    plan.write_json(f)
+    out = simulate(f, None, 0.5, tmp_path / "run")
+    assert not out.verdict.held
+    assert any("slipped" in r or "friction cone" in r for r in out.verdict.reasons), out.verdict
+    m, top, line = _verdicts(tmp_path / "run")
+    assert m["verdict"] == out.verdict.to_dict()
+    assert line == str(out.verdict) and top == "**Box held: NO** — " + "; ".join(out.verdict.reasons) + "."
+    rows = {ln.split()[0]: ln.split() for ln in out.summary.splitlines()[3:5]}
+    for side in SIDES:
+        palm = m["palms"][side]
+        assert rows[side][-3:] == [str(palm["outside_cone"]), "/", str(palm["cone_samples"])]
+        assert f"| {side} | {palm['friction_max']:.3f} | {palm['outside_cone']} | {palm['cone_samples']} |" in \
+            (tmp_path / "run" / "report.md").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -30,6 +30,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from dual_grasp.analysis.tables import PlanSummary, summarize
 from dual_grasp.errors import ConfigError
+from dual_grasp.model.friction import cone_ratio, friction_model, sliding_weights, torsional_mu
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.plan import SCHEMA, SIDES, Plan
@@ -38,7 +39,7 @@ from dual_grasp.recording.bag import read_bag
 
 PLAN_TOPIC = "/dual_grasp/plan"
 OBJECT_TOPIC = "/sim/object_pose"
-STATE_NAMES = ("IDLE", "PRESQUEEZE", "EXECUTING", "HOLDING", "STOPPING", "ABORTED", "RELEASING")
+CONE_LIMIT = 0.99  # |f_T|/(μ f_N) counted as "at the cone": a sliding contact's friction saturates at 1
 
 
 def joint_topic(side: str) -> str:
@@ -64,9 +65,13 @@ class RunData:
 
     object_pose : (t, (n, 4, 4) F_b in F_0) or None.
     joints : side → (t, q (n, 6) rad, qd (n, 6) rad/s), UR joint order.
-    contact : side → (t, (n, 3) N palm-on-object force in F_0) from the simulator.
+    contact : side → (t, (n, 6) palm-on-object wrench [f N, t N m] in F_0 about the contact point) from the
+        simulator; (n, 3) when only the force is known.
     ft : side → (t, (n, 6) UR-convention F/T reading [f N, t N m] in the palm frame).
-    states : AdmittanceState records (t, side, state_name, reason, friction_ratio, slip_detected).
+    true_slip : side → (t, (n, 2) [mm, deg]) contact-against-box slip since s = 0, where the simulator's
+        ground truth is known (``dual-grasp simulate``); a bag does not carry it.
+    states : AdmittanceState records (t, side, state_name, reason, friction_ratio, slip_detected), with
+        slip_detected None where the controller's slip flag was not recorded.
     """
 
     plan: Plan
@@ -75,7 +80,8 @@ class RunData:
     joints: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
     contact: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     ft: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    states: list[tuple[float, str, str, str, float, bool]] = field(default_factory=list)
+    true_slip: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    states: list[tuple[float, str, str, str, float, bool | None]] = field(default_factory=list)
     recovered: bool = False
 
 
@@ -203,7 +209,8 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
         if recs := b.messages.get(joint_topic(s)):
             data.joints[s] = _joint_arrays(recs, s, t0_ns)
         if recs := b.messages.get(contact_topic(s)):
-            data.contact[s] = (_times(recs, t0_ns), np.array([_xyz(m.wrench.force) for _, m in recs]))
+            data.contact[s] = (_times(recs, t0_ns),
+                               np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
         if recs := b.messages.get(ft_topic(s)):
             data.ft[s] = (_times(recs, t0_ns),
                           np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
@@ -249,7 +256,8 @@ def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, s
     """(t, (n, 3) palm-on-object force in F_l, source topic) or None when nothing was recorded."""
     R_bl = data.plan.params.R_bl
     if side in data.contact:
-        t, f0 = data.contact[side]
+        t, w0 = data.contact[side]
+        f0 = w0[:, :3]
         src = contact_topic(side)
     elif side in data.ft and side in data.joints:
         t, w = data.ft[side]
@@ -261,6 +269,18 @@ def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, s
         return None
     R0l = object_rotation(data, t) @ R_bl
     return t, np.einsum("nji,nj->ni", R0l, f0), src
+
+
+def contact_torsion(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, (n,) t_N N m) torque about the contact normal z_l from the simulator, or None (no ground truth).
+
+    The F/T sensor's torque is about the sensor, not the contact centre, so it does not give t_N.
+    """
+    if side not in data.contact or data.contact[side][1].shape[1] < 6:
+        return None
+    t, w0 = data.contact[side]
+    z_l = (object_rotation(data, t) @ data.plan.params.R_bl)[:, :, 2]
+    return t, np.einsum("ni,ni->n", z_l, w0[:, 3:])
 
 
 # ----------------------------------------------------------------------------- metrics
@@ -301,20 +321,43 @@ def accuracy_indexes(f_exp: np.ndarray, f_mod: np.ndarray) -> tuple[float, float
 
 @dataclass(frozen=True)
 class PalmMetrics:
-    """One palm's figures over the motion period (N, %, 1)."""
+    """One palm's figures: Table 3 over the motion period, friction cone and slip over the grasp window.
+
+    The grasp window runs from s = 0 (the support released, the palms alone hold the box) to the first
+    RELEASING or IDLE state after it, or to the end of the record.
+    """
 
     source: str
-    fN_max_exp: float
-    fN_max_mod: float
-    fN_med_exp: float
-    fN_med_mod: float
+    fN_max_exp: float  # N
+    fN_max_mod: float  # N
+    fN_med_exp: float  # N
+    fN_med_mod: float  # N
     eps_max: float  # eq 36, %
     eps_med: float  # eq 37, %
-    friction_max: float  # max |f̂_T| / (μ |f̂_N|)
-    outside_cone: int  # samples with |f̂_T| > μ |f̂_N|
-    samples: int
-    slip_mm: float | None = None  # max palm-to-object relative translation over the run
-    slip_deg: float | None = None  # max palm-to-object relative rotation over the run
+    samples: int  # over the motion period [0, t_e] (Table 3)
+    friction_max: float  # max |f̂_T|/(μ f̂_N) with the true μ over the grasp window (+inf: contact opened)
+    outside_cone: int  # grasp-window samples with that ratio ≥ CONE_LIMIT (sliding, or f̂_N ≤ 0)
+    cone_samples: int  # samples in the grasp window
+    cone_run_s: float  # s, longest stretch of consecutive samples at or outside the cone
+    cone_run_t: float | None  # s, start of that stretch
+    coupled_max: float | None = None  # max √((f̂_T/μ)² + (t̂_N/μ_t)²)/f̂_N, true μ, μ_t = (2/3)μR; simulator only
+    slip_mm: float | None = None  # max palm-to-object translation since t = 0 (includes the pads' deflection)
+    slip_deg: float | None = None  # max palm-to-object rotation since t = 0
+    true_slip_mm: float | None = None  # max contact-against-box slip (simulator ground truth), mm
+    true_slip_deg: float | None = None  # deg
+
+
+@dataclass(frozen=True)
+class SlipFlag:
+    """The controller's own slip flag (AdmittanceState.slip_detected) of one side over the grasp window.
+
+    It rises when the controller's friction ratio, from its F/T sensors and μ, stays above its
+    ``slip_ratio`` for ``detect_time``; it is the controller's estimate, not ground truth.
+    """
+
+    onsets: int  # transitions into the flag
+    flagged_s: float  # s, time during which the flag was set
+    first_t: float | None  # s, first onset
 
 
 @dataclass(frozen=True)
@@ -336,9 +379,13 @@ class RunMetrics:
     palms: dict[str, PalmMetrics]
     net_force_rms: list[float] | None  # N, rms of Σf̂ − Σf (eq 2a) per F_l axis over the motion period
     qd_ratio_max: dict[str, float]  # max_i |q̇_i| / q̇_max,i per arm, measured
+    qd_max: list[float]  # rad/s, the planner's joint-speed limits q̇_max,i (eq 29e)
+    mu: float  # the true μ of the plan's parameters, used for the friction cone
     transitions: list[tuple[float, str, str, str]]  # (t s, side, state, reason)
     aborts: int
-    slip_flags: int  # AdmittanceState messages with slip_detected
+    slip_flags: dict[str, SlipFlag] | None  # per side; None where the flag was not recorded
+    grasp_window: tuple[float, float]  # s, [0, the release or the last sample]
+    released: bool  # whether the grasp window ends at a recorded release (RELEASING/IDLE)
     recovered: bool
 
     def to_dict(self) -> dict[str, Any]:
@@ -348,6 +395,65 @@ class RunMetrics:
 
 def _motion_mask(t: np.ndarray, t_e: float) -> np.ndarray:
     return (t >= 0.0) & (t <= t_e)
+
+
+def longest_run(t: np.ndarray, hit: np.ndarray) -> tuple[float, float | None]:
+    """(duration s, start s) of the longest stretch of consecutive ``hit`` (n,) samples at times t (n,) s.
+
+    Each sample counts for one median sample period; (0, None) when no sample hits.
+    """
+    if not np.any(hit):
+        return 0.0, None
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    edges = np.diff(np.concatenate([[0], hit.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    k = int(np.argmax(t[ends] - t[starts]))
+    return float(t[ends[k]] - t[starts[k]] + dt), float(t[starts[k]])
+
+
+def controller_slip_flags(data: RunData, window: list[float]) -> dict[str, SlipFlag] | None:
+    """Onsets and duration of each controller's slip flag inside the grasp window (None: not recorded)."""
+    if not data.states or any(st[5] is None for st in data.states):
+        return None
+    out = {}
+    for side in SIDES:
+        recs = [(t, bool(flag)) for t, sd, *_, flag in data.states if sd == side and window[0] <= t <= window[1]]
+        onsets, flagged, first, prev = 0, 0.0, None, (None, False)
+        for t, flag in recs:
+            if prev[1]:
+                flagged += t - prev[0]
+            if flag and not prev[1]:
+                onsets += 1
+                first = t if first is None else first
+            prev = (t, flag)
+        out[side] = SlipFlag(onsets, flagged, first)
+    return out
+
+
+def _grasp_window(data: RunData) -> tuple[float, float, bool]:
+    """(0, end s, whether the end is a release): to the first RELEASING/IDLE after s = 0, else the last sample."""
+    ends = [t for t, _, name, *_ in data.states if t > 0.0 and name in ("RELEASING", "IDLE")]
+    if ends:
+        return 0.0, min(ends), True
+    series = [data.object_pose, *data.joints.values(), *data.contact.values(), *data.ft.values()]
+    return 0.0, max((float(x[0][-1]) for x in series if x is not None and len(x[0])), default=0.0), False
+
+
+def _palm_slip(data: RunData, side: str) -> tuple[float | None, float | None]:
+    """Max palm-to-object translation (mm) and rotation (deg) since t = 0, from FK and the object pose."""
+    if data.object_pose is None or side not in data.joints:
+        return None, None
+    tp, Tp = palm_poses(data, side)
+    keep = tp >= 0.0
+    if np.count_nonzero(keep) < 2:
+        return None, None
+    tp, Tp = tp[keep], Tp[keep]
+    Tb = np.repeat(np.eye(4)[None], len(tp), axis=0)
+    Tb[:, :3, :3] = _sample_rotations(data.object_pose[0], data.object_pose[1], tp)
+    Tb[:, :3, 3] = _sample_linear(data.object_pose[0], data.object_pose[1][:, :3, 3], tp)
+    rel = np.linalg.inv(Tb) @ Tp
+    d, a = pose_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
+    return float(np.max(d) * 1e3), float(np.degrees(np.max(a)))
 
 
 def compute_metrics(data: RunData) -> RunMetrics:
@@ -366,38 +472,44 @@ def compute_metrics(data: RunData) -> RunMetrics:
         kin = {"rd": planned.rd_max, "rdd": planned.rdd_max, "omega": planned.omega_max, "omegad": planned.omegad_max}
         kin_src = "plan"
 
+    *window, released = _grasp_window(data)
     palms: dict[str, PalmMetrics] = {}
     normals: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     sums: list[tuple[np.ndarray, np.ndarray]] = []
-    mu = plan.params.mu
+    mu = plan.params.mu  # the true μ, not μ*: what the contact really allows
+    w_sliding = sliding_weights(mu)
+    w_coupled = friction_model("limit_surface").cone_weights(mu, torsional_mu(mu, plan.params.contact_radius))
     for side in SIDES:
         meas = measured_forces(data, side)
         if meas is None:
             continue
         t, f, src = meas
         m = _motion_mask(t, t_e)
+        g = (t >= window[0]) & (t <= window[1])
         if np.count_nonzero(m) < 2:
             continue
         fm = f[m]
         f_mod = getattr(s, f"f_{side}")
         fN_exp, fN_mod = np.abs(fm[:, 2]), np.abs(f_mod[:, 2])
         e_max, e_med = accuracy_indexes(fN_exp, fN_mod)
-        ratio = np.linalg.norm(fm[:, :2], axis=1) / np.maximum(mu * fN_exp, 1e-9)
-        slip_mm = slip_deg = None
-        if data.object_pose is not None and side in data.joints:
-            tp, Tp = palm_poses(data, side)
-            keep = tp >= 0.0
-            if np.count_nonzero(keep) >= 2:
-                tp, Tp = tp[keep], Tp[keep]
-                Tb = np.repeat(np.eye(4)[None], len(tp), axis=0)
-                Tb[:, :3, :3] = _sample_rotations(data.object_pose[0], data.object_pose[1], tp)
-                Tb[:, :3, 3] = _sample_linear(data.object_pose[0], data.object_pose[1][:, :3, 3], tp)
-                rel = np.linalg.inv(Tb) @ Tp
-                d, a = pose_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
-                slip_mm, slip_deg = float(np.max(d) * 1e3), float(np.degrees(np.max(a)))
-        palms[side] = PalmMetrics(src, float(fN_exp.max()), float(fN_mod.max()), float(fN_exp.mean()),
-                                  float(fN_mod.mean()), e_max, e_med, float(ratio.max()), int(np.sum(ratio > 1.0)),
-                                  int(fm.shape[0]), slip_mm, slip_deg)
+        push = (1.0 if side == "left" else -1.0) * f[g, 2]  # the right palm pushes along −z_l (eq 10)
+        x = np.column_stack([f[g, :2], np.zeros(len(push))])
+        ratio = cone_ratio(x, push, w_sliding)
+        hit = ratio >= CONE_LIMIT
+        coupled = None
+        if (tors := contact_torsion(data, side)) is not None:
+            x[:, 2] = tors[1][g]
+            coupled = float(np.max(cone_ratio(x, push, w_coupled)))
+        slip_mm, slip_deg = _palm_slip(data, side)
+        true_mm = true_deg = None
+        if side in data.true_slip:
+            ts, sl = data.true_slip[side]
+            w = (ts >= window[0]) & (ts <= window[1])
+            true_mm, true_deg = float(np.max(sl[w, 0])), float(np.max(sl[w, 1]))
+        palms[side] = PalmMetrics(
+            src, float(fN_exp.max()), float(fN_mod.max()), float(fN_exp.mean()), float(fN_mod.mean()), e_max, e_med,
+            int(fm.shape[0]), float(ratio.max()), int(np.count_nonzero(hit)), int(len(ratio)),
+            *longest_run(t[g], hit), coupled, slip_mm, slip_deg, true_mm, true_deg)
         normals[side] = (t[m], fN_exp)
         sums.append((t[m], fm))
     net_rms = None
@@ -424,7 +536,9 @@ def compute_metrics(data: RunData) -> RunMetrics:
         motion=plan.motion, fp_mode=plan.fp_mode, plan_source=data.plan_source, planned=planned,
         kinematics_source=kin_src, rd_max=kin["rd"], rdd_max=kin["rdd"], omega_max=kin["omega"],
         omegad_max=kin["omegad"], t_e=t_e, t_e_achieved=t_ach, fp_meas_med=fp_med, palms=palms,
-        net_force_rms=net_rms, qd_ratio_max=qd_ratio, transitions=transitions,
+        net_force_rms=net_rms, qd_ratio_max=qd_ratio, qd_max=[float(x) for x in plan.params.qd_max], mu=mu,
+        transitions=transitions,
         aborts=sum(1 for _, _, n, _ in transitions if n == "ABORTED"),
-        slip_flags=sum(1 for st in data.states if st[5]), recovered=data.recovered,
+        slip_flags=controller_slip_flags(data, window), grasp_window=(window[0], window[1]), released=released,
+        recovered=data.recovered,
     )

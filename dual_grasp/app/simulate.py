@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 import numpy as np
 
-from dual_grasp.analysis.report import write_report
-from dual_grasp.analysis.run import RunData, compute_metrics
+from dual_grasp.analysis.report import joint_speed_note, window_text, write_report
+from dual_grasp.analysis.run import RunData, RunMetrics, compute_metrics
 from dual_grasp.analysis.run_plots import plot_run
+from dual_grasp.analysis.verdict import Verdict, judge
 from dual_grasp.app.closed_loop import ClosedLoopResult, run_closed_loop
 from dual_grasp.control.admittance import State
 from dual_grasp.errors import DualGraspError
@@ -22,15 +22,20 @@ from dual_grasp.sim.simulator import SimulatorWarning
 
 @dataclass(frozen=True)
 class SimulateOutput:
-    """Files written by :func:`simulate` and its printed summary."""
+    """Files written by :func:`simulate`, its printed summary and the run's verdict (exit code: the CLI's)."""
 
     report: FsPath
     plots: list[FsPath]
     summary: str
+    verdict: Verdict
 
 
 def closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
-    """The closed loop's ground truth as the analysis's RunData (times from the plan's s = 0)."""
+    """The closed loop's ground truth as the analysis's RunData (times from the plan's s = 0).
+
+    Contact-against-box slip becomes ``true_slip``. The closed loop records the controllers' states but
+    not their reasons (``reason`` "") nor their slip flag (``slip_detected`` None).
+    """
     t = res.t - res.t_start
     T = np.repeat(np.eye(4)[None], len(t), axis=0)
     T[:, :3, :3], T[:, :3, 3] = res.object_rot, res.object_pos
@@ -38,30 +43,38 @@ def closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
     for j, side in enumerate(SIDES):
         data.joints[side] = (t, res.q[:, j], res.qd[:, j])
         data.contact[side] = (t, res.contact_force[:, j])
+        data.true_slip[side] = (t, res.slip[:, j])
         for k in np.flatnonzero(np.diff(res.state[:, j], prepend=-1)):  # the state changes
-            data.states.append((float(t[k]), side, State(res.state[k, j]).name, "", float(res.coupled_ratio[k, j]),
-                                False))
+            data.states.append((float(t[k]), side, State(res.state[k, j]).name, "",
+                                float(res.coupled_ratio[k, j]), None))
     data.states.sort()
     return data
 
 
-def simulate_summary(res: ClosedLoopResult, plan: Plan, wall: float) -> str:
-    """Slip (contact-vs-box), ε per palm (contact truth and F/T) and the friction cone, as fixed-width text."""
-    m = res.metrics
-    held = res.t > res.t_start
+def simulate_summary(metrics: RunMetrics, res: ClosedLoopResult, plan: Plan, wall: float) -> str:
+    """Verdict, then per palm ε (contact truth and F/T), slip and the friction cone, as fixed-width text.
+
+    Slip and cone columns are the analysis's (``metrics``: the same window and ratio as report.md);
+    ε from the F/T sensors is the closed loop's own (``res.metrics``).
+    """
+    cl = res.metrics
+    fmt = lambda x, f=".3f": "-" if x is None else format(x, f)  # noqa: E731
     lines = [f"simulate {plan.motion}: {plan.fp_mode} f_p, {plan.params.friction_model} friction model, "
              f"t_e {res.t_e:.3f} s; {res.t[-1]:.2f} s simulated in {wall:.1f} s wall",
-             "palm   eps_max %  eps_med %  (F/T: max  med)  slip mm  slip deg  max fT/(mu fN)  max coupled  "
-             "outside cone"]
-    for j, side in enumerate(SIDES):
-        outside = int((res.sliding_ratio[held, j] >= 1.0).sum())
-        lines.append(f"{side:<6} {m[f'eps_max_{side}']:+9.2f} {m[f'eps_med_{side}']:+10.2f}  "
-                     f"({m[f'eps_ft_max_{side}']:+6.2f} {m[f'eps_ft_med_{side}']:+6.2f})  "
-                     f"{res.slip[:, j, 0].max():7.3f} {res.slip[:, j, 1].max():9.3f} "
-                     f"{res.sliding_ratio[held, j].max():15.3f} {res.coupled_ratio[held, j].max():12.3f} "
-                     f"{outside:6d} / {int(held.sum())}")
-    lines.append(f"friction cone (true mu): {'inside at every held sample' if m['inside_cone'] else 'VIOLATED'}; "
-                 f"controller aborted: {'yes' if m['aborted'] else 'no'}")
+             str(judge(metrics)),
+             "palm   eps_max %  eps_med %  (F/T: max  med)  slip mm  slip deg  palm-box mm  deg  "
+             "max fT/(mu fN)  max coupled  at/outside cone"]
+    for side, q in metrics.palms.items():
+        lines.append(f"{side:<6} {q.eps_max:+9.2f} {q.eps_med:+10.2f}  "
+                     f"({cl[f'eps_ft_max_{side}']:+6.2f} {cl[f'eps_ft_med_{side}']:+6.2f})  "
+                     f"{fmt(q.true_slip_mm):>7} {fmt(q.true_slip_deg):>9} {fmt(q.slip_mm):>12} "
+                     f"{fmt(q.slip_deg, '.2f'):>5} "
+                     f"{q.friction_max:15.3f} {fmt(q.coupled_max):>12} {q.outside_cone:6d} / {q.cone_samples}")
+    lines.append(f"cone window: {window_text(metrics)}; controller aborts: {metrics.aborts}")
+    if metrics.qd_ratio_max:
+        worst = max(metrics.qd_ratio_max.values())
+        lines.append("max |qd|/qd_max: " + ", ".join(f"{k} {r:.3f}" for k, r in metrics.qd_ratio_max.items())
+                     + f"; {joint_speed_note(worst, max(metrics.qd_max))}")
     return "\n".join(lines)
 
 
@@ -79,11 +92,7 @@ def simulate(plan_file: FsPath, scene_file: FsPath | None, hold: float, out: FsP
     metrics = compute_metrics(data)
     plots = plot_run(data, out)
     report = write_report(metrics, f"{plan_file} (dual-grasp simulate: closed loop without ROS, no bag)", plots,
-                          out)
-    (out / "metrics.json").write_text(json.dumps({**metrics.to_dict(), "closed_loop": res.metrics}, indent=1,
-                                                      default=float), encoding="utf-8")
-    summary = simulate_summary(res, plan, wall)
+                          out, extra={"closed_loop": res.metrics})
+    summary = simulate_summary(metrics, res, plan, wall)
     (out / "summary.txt").write_text(summary + "\n", encoding="utf-8")
-    return SimulateOutput(report=report, plots=plots, summary=summary)
-
-
+    return SimulateOutput(report=report, plots=plots, summary=summary, verdict=judge(metrics))

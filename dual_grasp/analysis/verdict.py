@@ -1,0 +1,109 @@
+"""Was the box held? One verdict for ``simulate``, ``analyze`` and ``demo``, from what the run measured.
+
+The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
+
+1. a controller aborted (AdmittanceState ABORTED);
+2. the box left the palms: palm-to-box motion above :data:`PALM_MOTION_MM` or :data:`PALM_MOTION_DEG`
+   (palm pose from the joint states against the box pose; the elastic pads alone deflect about
+   2 mm / 2° on the shipped demo, so smaller motion is not evidence of slip);
+3. where ground-truth contact slip is known (``dual-grasp simulate``: contact against box), true slip
+   above :data:`TRUE_SLIP_MM` or :data:`TRUE_SLIP_DEG`;
+4. the friction cone with the TRUE μ (eq 12c) reached for more than :data:`CONE_RUN_S` in a row
+   during the grasp window (s = 0 to the release or the end of the record). A sliding contact sits
+   on the cone (its friction force cannot leave it), so "reached" is a ratio ≥ ``run.CONE_LIMIT`` (0.99);
+   a contact that opened (f_N ≤ 0) counts too.
+
+Criteria whose data were not recorded are named in the reasons of a held verdict ("not checked").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from dual_grasp.analysis.run import RunMetrics
+
+PALM_MOTION_MM = 5.0  # mm, palm-to-box translation that the pads' deflection (~2 mm) cannot explain
+PALM_MOTION_DEG = 5.0  # deg, the same for rotation (~2° of pad twist)
+TRUE_SLIP_MM = 2.0  # mm, contact-against-box sliding (ground truth)
+TRUE_SLIP_DEG = 1.0  # deg
+CONE_RUN_S = 0.01  # s, longest tolerated stretch at the cone: 5 samples at 500 Hz, a contact transient
+EXIT_NOT_HELD = 3  # exit code of simulate / analyze / demo when the box was not held (2 = bad input)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether the box was held, and why.
+
+    Attributes
+    ----------
+    held : True when no criterion failed.
+    reasons : when not held, every failed criterion; when held, what was checked (and what was not).
+    """
+
+    held: bool
+    reasons: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        return f"box held: {'yes' if self.held else 'NO'} ({'; '.join(self.reasons)})"
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready dict: ``held``, ``reasons`` and the one-line ``text``."""
+        return {"held": self.held, "reasons": list(self.reasons), "text": str(self)}
+
+
+def judge(m: RunMetrics) -> Verdict:
+    """The verdict of one run from its metrics (criteria in the module docstring).
+
+    Parameters
+    ----------
+    m : the run's metrics (:func:`dual_grasp.analysis.run.compute_metrics`).
+
+    Returns
+    -------
+    Verdict, the same for every caller given the same metrics.
+    """
+    failed: list[str] = []
+    checked: list[str] = []
+    aborts = [(t, side, reason) for t, side, name, reason in m.transitions if name == "ABORTED"]
+    failed += [f"{side} controller aborted at t = {t:.3f} s ({reason or 'no reason given'})"
+               for t, side, reason in aborts]
+    if not aborts:
+        checked.append("no controller abort" if m.transitions else "controller states not recorded")
+
+    true = {k: (q.true_slip_mm, q.true_slip_deg) for k, q in m.palms.items()
+            if q.true_slip_mm is not None and q.true_slip_deg is not None}
+    if true:
+        bad = [k for k, (mm, deg) in true.items() if mm > TRUE_SLIP_MM or deg > TRUE_SLIP_DEG]
+        mm, deg = (max(v[i] for v in true.values()) for i in (0, 1))
+        if bad:
+            failed.append(f"{_sides(bad)} slipped on the box, up to {mm:.1f} mm / {deg:.1f}° "
+                          f"(true slip, limit {TRUE_SLIP_MM:g} mm / {TRUE_SLIP_DEG:g}°)")
+        else:
+            checked.append(f"true slip {mm:.2f} mm / {deg:.2f}°")
+
+    cone = {k: q for k, q in m.palms.items() if q.cone_run_s > CONE_RUN_S}
+    if cone:
+        side, q = max(cone.items(), key=lambda kv: kv[1].cone_run_s)
+        failed.append(f"friction cone (true μ) reached by {_sides(list(cone))}, longest {q.cone_run_s * 1e3:.0f} ms "
+                      f"in a row from t = {q.cone_run_t:.3f} s ({side}; tolerated {CONE_RUN_S * 1e3:g} ms)")
+    elif m.palms:
+        checked.append(f"friction cone (true μ) ratio max {max(q.friction_max for q in m.palms.values()):.3f}")
+    else:
+        checked.append("friction cone not checked (no palm force recorded)")
+
+    palm = {k: (q.slip_mm, q.slip_deg) for k, q in m.palms.items() if q.slip_mm is not None and q.slip_deg is not None}
+    if palm:
+        bad = [k for k, (mm, deg) in palm.items() if mm > PALM_MOTION_MM or deg > PALM_MOTION_DEG]
+        mm, deg = (max(v[i] for v in palm.values()) for i in (0, 1))
+        if bad:
+            failed.append(f"{_sides(bad)} moved against the box, up to {mm:.1f} mm / {deg:.1f}° "
+                          f"(limit {PALM_MOTION_MM:g} mm / {PALM_MOTION_DEG:g}°)")
+        else:
+            checked.append(f"palm-to-box motion {mm:.1f} mm / {deg:.1f}° (pad deflection)")
+    else:
+        checked.append("palm-to-box motion not checked (no object pose recorded)")
+    return Verdict(False, failed) if failed else Verdict(True, checked)
+
+
+def _sides(sides: list[str]) -> str:
+    return "both palms" if len(sides) == 2 else f"the {sides[0]} palm"

@@ -8,8 +8,20 @@ started by the tests inherit both.
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 import random
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 200))
+
+
+def offscreen_gl_missing() -> str | None:
+    """Why offscreen rendering cannot work here, or None: only the absence of the back-end's library
+    (``MUJOCO_GL``, default egl) counts. With the library present, rendering must work, so a broken
+    renderer fails its tests instead of skipping them."""
+    backend = os.environ.get("MUJOCO_GL", "egl").strip().lower()
+    library = {"egl": "EGL", "osmesa": "OSMesa"}.get(backend)
+    if library is not None and ctypes.util.find_library(library) is None:
+        return f"lib{library} is not installed (MUJOCO_GL={backend})"
+    return None

@@ -7,6 +7,7 @@ import imageio.v2 as imageio
 import mujoco
 import numpy as np
 import pytest
+from conftest import offscreen_gl_missing
 from PIL import Image
 
 from dual_grasp.app.closed_loop import hold_plan
@@ -22,10 +23,10 @@ BOX_RGB = np.array([0.8, 0.6, 0.3]) * 255  # the box's rgba in the MJCF
 
 @pytest.fixture(scope="module")
 def offscreen():
-    try:
-        _gl_context(8, 8).free()
-    except ConfigError as exc:
-        pytest.skip(f"no offscreen OpenGL on this machine: {exc}")
+    """Skip only without the GL library itself; where it is installed a context must come up."""
+    if (missing := offscreen_gl_missing()) is not None:
+        pytest.skip(missing)
+    _gl_context(8, 8).free()
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,109 @@
+"""``dual-grasp demo`` through its console script, as a user runs it: the summary it prints, the files it
+says it wrote, the video of ``--video``, and ``--realtime --processes``.
+
+Short runs: the 3d1 motion planned with 12 intervals, 0.1 s of hold. Every wait has a deadline.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import offscreen_gl_missing
+
+pytest.importorskip("rclpy")
+
+BIN = Path(sys.executable).parent
+FAST = ["--motion", "3d1", "--intervals", "12", "--hold", "0.1"]
+VIDEO_FPS = 25.0  # frames per s of sim time (docs: demo --video)
+DEADLINE = 240.0  # s per demo run
+
+
+def _demo(out: Path, *extra: str) -> subprocess.CompletedProcess:
+    exe = BIN / "dual-grasp"
+    assert exe.is_file(), f"console script dual-grasp not installed beside {sys.executable}"
+    return subprocess.run([str(exe), "demo", *FAST, "--out", str(out), *extra], capture_output=True, text=True,
+                          timeout=DEADLINE, cwd=out.parent)
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.CompletedProcess]:
+    """One lockstep demo in one process; with --video wherever the GL library is installed."""
+    out = tmp_path_factory.mktemp("demo") / "run"
+    video = [] if offscreen_gl_missing() else ["--video"]
+    return out, _demo(out, *video)
+
+
+def _written(stdout: str, out: Path) -> list[Path]:
+    """The files the demo says it wrote: 'wrote A, B, C' and then one indented name per line."""
+    lines = stdout.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("wrote "))
+    files = [Path(f) for f in lines[k][len("wrote "):].split(", ")]
+    for line in lines[k + 1:]:
+        if not line.startswith("  "):
+            break
+        files.append(out / line.strip().split(":")[0])
+    return files
+
+
+def test_demo_prints_the_tables_and_wrote_what_it_says(lockstep_run):
+    """Exit 0; the summary has the run's Table 1, Table 2 and Table 3 rows (a row per palm), and every
+    file named in 'wrote ...' exists: the plan, the bag, the report and the plots."""
+    out, r = lockstep_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = r.stdout.splitlines()
+    for table in ("Table 1", "Table 2", "Table 3"):
+        assert sum(line.startswith(table) for line in lines) == 1, (table, r.stdout)
+    k = next(i for i, line in enumerate(lines) if line.startswith("Table 3"))
+    assert [lines[k + 1].split()[0], lines[k + 2].split()[0]] == ["left", "right"], r.stdout
+    files = _written(r.stdout, out)
+    assert {f.name for f in files} >= {"plan.json", "run.mcap", "report.md"}
+    assert sum(f.suffix == ".png" for f in files) >= 1, files
+    missing = [f for f in files if not f.is_file()]
+    assert not missing, missing
+
+
+def test_demo_video_has_one_frame_per_period_of_the_run(lockstep_run):
+    """--video: run.mp4 is a valid MP4 with the frames and size the demo reports, covering at least the
+    recorded run (pre-squeeze, execution and hold) at 25 frames per sim second."""
+    if (missing := offscreen_gl_missing()) is not None:
+        pytest.skip(missing)
+    imageio = pytest.importorskip("imageio.v2")
+    out, r = lockstep_run
+    assert r.returncode == 0, r.stderr[-3000:]
+    line = next(x for x in r.stdout.splitlines() if x.strip().startswith("run.mp4:"))
+    words = line.split()
+    frames, (width, height) = int(words[1]), map(int, words[3].split("×"))
+    video = out / "run.mp4"
+    assert video.read_bytes()[4:8] == b"ftyp"
+    reader = imageio.get_reader(video)
+    try:
+        assert reader.count_frames() == frames
+        assert reader.get_meta_data()["fps"] == pytest.approx(VIDEO_FPS)
+        assert reader.get_data(0).shape == (height, width, 3)
+    finally:
+        reader.close()
+    plan = json.loads((out / "plan.json").read_text(encoding="utf-8"))
+    params = yaml.safe_load((out / "params.yaml").read_text(encoding="utf-8"))
+    recorded = params["planner_node"]["ros__parameters"]["start_delay"] + plan["t_e"] + 0.1
+    assert frames >= recorded * VIDEO_FPS, (frames, recorded)
+
+
+def test_demo_realtime_processes_holds_the_box(tmp_path):
+    """--realtime --processes: every node its own process on the wall clock; exit 0 and, per metrics.json,
+    the box was held: no controller abort, both palms inside the friction cone at every sample, and the
+    palms stayed on the box (palm-to-box motion below the 5 mm / 5° the pads' deflection cannot explain)."""
+    out = tmp_path / "rt"
+    r = _demo(out, "--realtime", "--processes")
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert m["aborts"] == 0
+    assert set(m["palms"]) == {"left", "right"}
+    for side, q in m["palms"].items():
+        assert q["outside_cone"] == 0, side
+        assert q["samples"] > 0 and q["slip_mm"] < 5.0 and q["slip_deg"] < 5.0, (side, q)
+    assert (out / "run.mcap").is_file() and len(list((out / "logs").glob("*.log"))) == 5

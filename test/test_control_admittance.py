@@ -1,5 +1,5 @@
-"""Admittance controller (issue 5): gains file, phases, signs of the admittance law, joint-speed limits
-and faults (issue 7 row 5) — the real controller on the real kinematics, no simulator needed."""
+"""Admittance controller: gains file, phases, signs of the admittance law, joint-speed limits and
+input faults (docs/robustness.md row 5), the real controller on the real kinematics, no simulator."""
 
 from __future__ import annotations
 

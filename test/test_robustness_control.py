@@ -1,4 +1,4 @@
-"""Robustness rows 5-7 (issue 7, docs/robustness.md): the controller's reaction to dead sensors,
+"""Robustness rows 5-7 of docs/robustness.md: the controller's reaction to dead sensors,
 slip and crushing — the real controller on the real kinematics and a real (small) plan, and the
 closed loop with the MuJoCo simulator for slip."""
 

@@ -51,6 +51,24 @@ class PalmSample:
     sd: float = 0.0
     sdd: float = 0.0
 
+    def at_rest(self) -> PalmSample:
+        """The same pose, forces and frames with zero twist, twist derivative and path speed."""
+        z = np.zeros(3)
+        return PalmSample(s=self.s, f_p=self.f_p, n=self.n, p=self.p, R=self.R, v=z, w=z, a=z, wd=z,
+                          R_other=self.R_other, r_BEl=self.r_BEl, r_BEr=self.r_BEr, R_0l=self.R_0l)
+
+    def time_scaled(self, rate: float, drate: float) -> PalmSample:
+        """This sample followed at path-time rate λ = ``rate`` (1) changing at λ̇ = ``drate`` (1/s).
+
+        Twist ·λ, twist derivative ·λ² + twist·λ̇ (and ṡ, s̈ likewise).
+        """
+        if rate == 1.0 and drate == 0.0:
+            return self
+        return PalmSample(s=self.s, f_p=self.f_p, n=self.n, p=self.p, R=self.R, v=rate * self.v, w=rate * self.w,
+                          a=rate * rate * self.a + drate * self.v, wd=rate * rate * self.wd + drate * self.w,
+                          R_other=self.R_other, r_BEl=self.r_BEl, r_BEr=self.r_BEr, R_0l=self.R_0l,
+                          sd=rate * self.sd, sdd=rate * rate * self.sdd + drate * self.sd)
+
 
 class PlanReference:
     """Palm trajectories of both robots precomputed from a plan (object motion ∘ contact offset).

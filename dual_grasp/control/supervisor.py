@@ -1,0 +1,305 @@
+"""Phases and faults of one admittance controller: which setpoint the law tracks, and when to stop.
+
+Phases: IDLE → PRESQUEEZE (desired pose = plan start at rest, f_pd ramps 0 → f_p(0)) → EXECUTING
+(the plan, τ = t − t_start) → HOLDING (s = 1 reached, or a controlled stop came to rest); STOPPING
+brings the path to rest within the jerk limit keeping the squeeze; RELEASING ramps f_pd to 0, then
+IDLE. A fault (stale > ``stale_timeout`` or NaN inputs, palm not at the plan start, a non-finite
+command) latches ABORTED until a new plan is loaded. Slip (measured friction ratio above
+``slip_ratio`` for ``detect_time``) starts a controlled stop; crushing (estimated f_p above the plan's
+fp_max + ``crush_margin`` for ``detect_time``) does the same and eases the squeeze to the least one
+that holds the box at rest (docs/robustness.md rows 5-7).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dual_grasp.control.gains import AdmittanceGains
+from dual_grasp.control.law import rotation_error
+from dual_grasp.control.reference import PalmSample, PlanReference
+from dual_grasp.control.stop import StopProfile, jerk_limited_stop
+from dual_grasp.model.grasp import static_fp_min
+from dual_grasp.model.plan import Plan
+from dual_grasp.model.scene import Scene
+
+
+class State(enum.IntEnum):
+    """Controller states; values equal the constants of ``dual_grasp_msgs/AdmittanceState``."""
+
+    IDLE = 0
+    PRESQUEEZE = 1
+    EXECUTING = 2
+    HOLDING = 3
+    STOPPING = 4
+    ABORTED = 5
+    RELEASING = 6
+
+
+ACTIVE = frozenset((State.PRESQUEEZE, State.EXECUTING, State.HOLDING, State.STOPPING, State.RELEASING))
+"""States in which the controller commands the robot."""
+
+_SQUEEZING = (State.PRESQUEEZE, State.EXECUTING, State.HOLDING, State.STOPPING)
+_INPUTS = ("joint state", "left wrench", "right wrench")
+
+
+def smoothstep(x: float) -> float:
+    """C² ramp 0 → 1 on x ∈ [0, 1] (quintic 10x³ − 15x⁴ + 6x⁵), clamped outside."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
+
+
+def input_fault(t: float, q: np.ndarray, wrench_left: np.ndarray, wrench_right: np.ndarray,
+                stamps: tuple[float, float, float] | None, stale_timeout: float) -> str:
+    """Why the inputs of a step cannot be used ("" if they can).
+
+    Parameters
+    ----------
+    t : s, time of the step.
+    q : (6,) rad, joint angles.
+    wrench_left, wrench_right : (6,) [N, N m] F/T readings.
+    stamps : (t_q, t_wrench_left, t_wrench_right) s, acquisition times; None: all fresh.
+    stale_timeout : s, the oldest an input may be.
+    """
+    if stamps is not None:  # first: the value of a stream that stopped means nothing
+        for name, ts in zip(_INPUTS, stamps, strict=True):
+            if not math.isfinite(ts):
+                return f"no {name} received"
+            age = t - ts
+            if not age <= stale_timeout:
+                return f"{name} is {age * 1e3:.1f} ms old (limit {stale_timeout * 1e3:.0f} ms)"
+    for name, x in zip(_INPUTS, (q, wrench_left, wrench_right), strict=True):
+        if not np.all(np.isfinite(x)):
+            return f"NaN or inf in the {name}"
+    return ""
+
+
+def start_fault(T_m: np.ndarray, start: PalmSample, tolerance: tuple[float, float]) -> str:
+    """Why the palm cannot start the plan ("" if it can): measured pose T_m (4, 4) farther than
+    ``tolerance`` [m, rad] from the desired start pose ``start``."""
+    dp = float(np.linalg.norm(T_m[:3, 3] - start.p))
+    da = float(np.linalg.norm(rotation_error(start.R, T_m[:3, :3])))
+    if dp > tolerance[0] or da > tolerance[1]:
+        return f"palm is {dp * 1e3:.1f} mm / {math.degrees(da):.2f} deg from the plan start"
+    return ""
+
+
+class LastingCondition:
+    """A condition that counts only once it has held without a break for ``duration`` s."""
+
+    def __init__(self, duration: float) -> None:
+        self.duration = duration
+        self.since = math.inf
+
+    def update(self, t: float, holds: bool) -> bool:
+        """Record whether the condition holds at time t (s); True once it has for ``duration``."""
+        self.since = min(self.since, t) if holds else math.inf
+        return t - self.since >= self.duration
+
+
+@dataclass
+class Run:
+    """What the execution of one loaded plan has reached (times in s on the clock of ``step``).
+
+    Attributes
+    ----------
+    ref : the plan's palm trajectories.
+    t_start, t_presqueeze : s = 0 is executed at t_start; the pre-squeeze starts at t_presqueeze.
+    fp_max : N, the plan's internal-force bound.
+    friction_model : the plan's friction model (for the static holding minimum).
+    tau : s, plan time being executed.
+    started : the start pose has been checked.
+    stop, t_stop, s_stop : the jerk-limited stop being followed (None: the plan's own stop), since
+        t_stop, from path parameter s_stop.
+    t_release, f_release : release started at t_release from f_pd = f_release (N).
+    f_last : N, the last desired internal force.
+    t_crush, f_safe : crushing was detected at t_crush; the squeeze eases to f_safe (N).
+    """
+
+    ref: PlanReference
+    t_start: float
+    t_presqueeze: float
+    fp_max: float
+    friction_model: str
+    tau: float = 0.0
+    started: bool = False
+    stop: StopProfile | None = None
+    t_stop: float = math.inf
+    s_stop: float = 0.0
+    t_release: float = math.inf
+    f_release: float = 0.0
+    f_last: float = 0.0
+    t_crush: float = math.inf
+    f_safe: float = 0.0
+
+
+class Supervisor:
+    """Phase machine and fault latch of one controller (see the module docstring).
+
+    Parameters
+    ----------
+    side : "left" | "right".
+    scene : the scene (jerk limit ``u_max[0]``, friction for the holding minimum).
+    gains : timings and thresholds of ``admittance.yaml``.
+    """
+
+    def __init__(self, side: str, scene: Scene, gains: AdmittanceGains) -> None:
+        self.side = side
+        self.scene = scene
+        self.gains = gains
+        self.state = State.IDLE
+        self.reason = "no plan"
+        self.run: Run | None = None
+        self.slip = LastingCondition(gains.detect_time)
+        self.crush = LastingCondition(gains.detect_time)
+
+    @property
+    def active(self) -> bool:
+        """True while the controller commands the robot (pre-squeeze to release)."""
+        return self.state in ACTIVE
+
+    def _set(self, state: State, reason: str) -> None:
+        self.state = state
+        self.reason = reason
+
+    # ----------------------------------------------------------------- commands from outside
+    def load(self, plan: Plan, t_start: float) -> None:
+        """Start a new run of ``plan`` with s = 0 at ``t_start`` (s); re-arms an ABORTED supervisor."""
+        t_start = float(t_start)
+        self.run = Run(ref=PlanReference(plan, self.scene, self.side), t_start=t_start,
+                       t_presqueeze=t_start - self.gains.presqueeze_time, fp_max=plan.params.fp_max,
+                       friction_model=plan.params.friction_model)
+        self.slip = LastingCondition(self.gains.detect_time)
+        self.crush = LastingCondition(self.gains.detect_time)
+        self._set(State.IDLE, "plan loaded, waiting for the pre-squeeze")
+
+    def release(self, t: float) -> None:
+        """Start opening the grasp at time t (s): ramp the internal force to 0, then go IDLE."""
+        if self.state in _SQUEEZING and self.run is not None:
+            self.run.t_release = t
+            self.run.f_release = self.run.f_last
+            self._set(State.RELEASING, "release requested")
+
+    def stop(self, t: float, reason: str) -> None:
+        """Controlled stop at time t (s), from EXECUTING only: the path comes to rest within the jerk limit.
+
+        The path parameter follows :func:`~dual_grasp.control.stop.jerk_limited_stop` from the
+        planned ṡ, s̈ at the current plan time with |s⃛| ≤ the scene's ``u_max[0]``; when the plan
+        itself comes to rest sooner (near its end), it is followed to s = 1 instead.
+        """
+        run = self.run
+        if self.state == State.EXECUTING and run is not None:
+            smp = run.ref.at(run.tau)
+            profile = jerk_limited_stop(smp.sd, smp.sdd, float(self.scene.u_max[0]))
+            ends_sooner = smp.s + profile.distance >= run.ref.s[-1]
+            run.stop = None if ends_sooner else profile
+            run.s_stop = smp.s
+            run.t_stop = t
+            self._set(State.STOPPING, reason)
+
+    def abort(self, reason: str) -> None:
+        """Latch ABORTED (zero velocity) until a new plan is loaded."""
+        self._set(State.ABORTED, reason)
+
+    # ----------------------------------------------------------------- per step
+    def update(self, t: float) -> None:
+        """Phase transitions due by time t (s)."""
+        run = self.run
+        if run is None or self.state == State.ABORTED:
+            return
+        if self.state == State.IDLE and run.t_release == math.inf and t >= run.t_presqueeze:
+            self._set(State.PRESQUEEZE, "pre-squeeze started")
+        if self.state == State.PRESQUEEZE and t >= run.t_start:
+            self._set(State.EXECUTING, "plan started (s = 0)")
+        if self.state in (State.EXECUTING, State.STOPPING) and run.tau >= run.ref.t_e:
+            self._set(State.HOLDING, "plan finished (s = 1), holding")
+        if self.state == State.RELEASING and t >= run.t_release + self.gains.release_time:
+            self._set(State.IDLE, "released")
+
+    def setpoint(self, t: float) -> tuple[PalmSample, float]:
+        """Desired palm state and internal force f_pd (N) of the current (active) phase at time t (s)."""
+        run = self.run
+        assert run is not None, "setpoint of an active supervisor, which has a plan"
+        ref = run.ref
+        g = self.gains
+        if self.state == State.PRESQUEEZE:
+            smp = ref.at(0.0).at_rest()
+            f_pd = smoothstep((t - run.t_presqueeze) / g.squeeze_ramp_time) * smp.f_p
+        elif self.state == State.STOPPING and run.stop is not None:
+            ds, sd, sdd, _ = run.stop.at(t - run.t_stop)
+            run.tau = ref.tau_of_s(run.s_stop + ds)
+            smp = ref.at(run.tau)
+            # executed s(t) = s_plan(τ(t)): rate λ = τ̇ = ṡ/ṡ_plan, s̈ = s̈_plan·λ² + ṡ_plan·λ̇
+            rate = sd / smp.sd if smp.sd > 1e-9 else 0.0
+            drate = (sdd - smp.sdd * rate * rate) / smp.sd if smp.sd > 1e-9 else 0.0
+            smp = smp.time_scaled(rate, drate)
+            f_pd = smp.f_p
+            if t - run.t_stop >= run.stop.duration:
+                self._set(State.HOLDING, f"stopped at s = {smp.s:.3f}, holding ({self.reason})")
+        elif self.state in (State.EXECUTING, State.STOPPING):  # STOPPING near the end: the plan's own stop
+            run.tau = t - run.t_start
+            smp = ref.at(run.tau)
+            f_pd = smp.f_p
+        elif self.state == State.HOLDING:
+            smp = ref.at(run.tau).at_rest()
+            f_pd = smp.f_p
+        else:  # RELEASING
+            smp = ref.at(run.tau).at_rest()
+            f_pd = run.f_release * (1.0 - smoothstep((t - run.t_release) / g.release_time))
+        if self.state != State.RELEASING and f_pd > run.f_safe and t >= run.t_crush:
+            f_pd = run.f_safe + (f_pd - run.f_safe) * (1.0 - smoothstep((t - run.t_crush) / g.release_time))
+        run.f_last = f_pd
+        return smp, f_pd
+
+    def check_start(self, T_m: np.ndarray, start: PalmSample) -> bool:
+        """At the first pre-squeeze step, abort if the measured palm pose T_m (4, 4) is not at ``start``.
+
+        Returns False if this aborted.
+        """
+        run = self.run
+        if self.state != State.PRESQUEEZE or run is None or run.started:
+            return True
+        run.started = True
+        fault = start_fault(T_m, start, self.gains.start_tolerance)
+        if fault:
+            self.abort(fault)
+        return not fault
+
+    def watch(self, t: float, friction_ratio: float, f_p_estimated: float) -> bool:
+        """React to slip and crushing that have lasted ``detect_time`` (docs/robustness.md rows 6-7).
+
+        Parameters
+        ----------
+        t : s, time of the step.
+        friction_ratio : max over palms of the measured |f_T|/(μ f_N).
+        f_p_estimated : N, measured internal force along n_l (eq 9).
+
+        Returns
+        -------
+        slip_detected: the friction ratio has been above ``slip_ratio`` for ``detect_time``.
+        """
+        g = self.gains
+        slipping = self.slip.update(t, friction_ratio > g.slip_ratio)
+        if slipping and self.state == State.EXECUTING:
+            self.stop(t, f"slip: friction ratio {friction_ratio:.2f} > {g.slip_ratio:g} "
+                         f"for {g.detect_time * 1e3:.0f} ms")
+        run = self.run
+        crushing = self.crush.update(t, run is not None and f_p_estimated > run.fp_max + g.crush_margin)
+        if crushing and run is not None and run.t_crush == math.inf and self.state != State.RELEASING:
+            run.t_crush = t
+            tau_now = tau_end = run.tau
+            if self.state == State.EXECUTING:
+                self.stop(t, "crush")
+                tau_end = run.ref.t_e if run.stop is None else run.ref.tau_of_s(run.s_stop + run.stop.distance)
+            # the least squeeze that holds the box at rest where it is now and where the stop ends
+            run.f_safe = max([run.ref.fp_min] + [static_fp_min(self.scene, run.friction_model, run.ref.theta_at(tau))
+                                                 for tau in (tau_now, tau_end)])
+            self.reason = (f"crush: f_p {f_p_estimated:.1f} N > fp_max {run.fp_max:g} + {g.crush_margin:g} N "
+                           f"for {g.detect_time * 1e3:.0f} ms; squeeze eased to {run.f_safe:.1f} N")
+        return slipping

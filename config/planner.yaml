@@ -10,5 +10,5 @@ planner_node:
     k1: -1.0                  # 1/N, weight of f_p in the cost (eq 29a); negative = scene weights.k1
     k2: -1.0                  # weight of u^T u in the cost (eq 29a); negative = scene weights.k2
     intervals: 0              # shooting intervals N of the OCP; 0 = planner default
-    start_delay: 1.0          # s from the request to the execution start, for requests with a negative one
+    start_delay: 3.5          # s from the request to the execution start, for requests that leave it unset; >= the controllers' 3 s pre-squeeze
     max_iter: 1000            # IPOPT iteration limit; a solve that hits it answers success=false, publishes nothing

@@ -92,6 +92,18 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _request(args: argparse.Namespace) -> int:
+    from dual_grasp.app.request import PlanRequest, request_plan
+
+    req = PlanRequest(motion=args.motion or "", path=args.path, fp_mode=args.fp_mode or "",
+                      friction_model=args.friction or "", start_delay=args.start_delay, intervals=args.intervals,
+                      publish=not args.no_publish)
+    print(request_plan(req, timeout=args.timeout, out=args.out))
+    if args.out is not None:
+        print(f"wrote {args.out}")
+    return 0
+
+
 def _replay(args: argparse.Namespace) -> int:
     from dual_grasp.nodes.replay import replay
 
@@ -169,6 +181,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--processes", action="store_true", help="each node as its own process over DDS")
     p.add_argument("--video", action="store_true", help="also render the run offscreen to run.mp4 (one process only)")
     p.set_defaults(func=_demo)
+    p = sub.add_parser("request", help="ask a running planner_node for a plan (/planner/plan_grasp), like "
+                                        "ros2 service call")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--motion", help="a shipped path (config/paths/NAME.yaml), e.g. 6d1")
+    src.add_argument("--path", type=FsPath, help="a path YAML file, sent inline")
+    p.add_argument("--fp-mode", choices=("constant", "variable"), help="f_p mode (default: the node's)")
+    p.add_argument("--friction", choices=("paper", "limit_surface"), help="friction model (default: the node's)")
+    p.add_argument("--start-delay", type=float, help="s from now to the execution start (default: the node's; "
+                                                     "at least the controllers' 3 s pre-squeeze)")
+    p.add_argument("--intervals", type=int, default=0, help="shooting intervals N (default: the node's)")
+    p.add_argument("--no-publish", action="store_true", help="only answer; do not publish on /dual_grasp/plan")
+    p.add_argument("--out", type=FsPath, help="also write the plan as plan.json here")
+    p.add_argument("--timeout", type=float, default=300.0, help="s to wait for the planner and its answer")
+    p.set_defaults(func=_request)
     p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
     p.add_argument("bag", type=FsPath, help="truncated run.mcap")
     p.add_argument("--out", type=FsPath, required=True, help="finalised copy to write")

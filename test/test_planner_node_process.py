@@ -94,10 +94,11 @@ def test_console_script_serves_plan_grasp_and_exits_cleanly(tmp_path, client, si
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        (["-p", "fp_mode:=sometimes"], "fp_mode: must be one of"),
+        (["-p", "fp_mode:=sometimes"], "fp_mode: must be 'constant' | 'variable', got 'sometimes'"),
         (["-p", "scene_file:=/nonexistent/scene.yaml"], "/nonexistent/scene.yaml: cannot read scene file"),
-        (["-p", "intervals:=-1"], "intervals: must be >= 0"),
-        (["-p", "k1:=10"], "k1: must be of type float"),
+        (["-p", "intervals:=-1"], "intervals: must be 0 ... 1000, got -1"),
+        (["-p", "k1:=heavy"], "k1: must be a number (a finite number), got 'heavy'"),
+        (["-p", "start_delay:=1.0"], "start_delay: 1 s leaves less than the controllers' 3 s pre-squeeze"),
     ],
 )
 def test_bad_parameter_exits_2_with_one_line(tmp_path, args, expected):

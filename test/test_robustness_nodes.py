@@ -130,6 +130,9 @@ def test_row4_solver_failure_is_answered_and_nothing_is_published(ros):
 
 
 def test_row10_twenty_concurrent_calls_are_each_answered(ros):
+    """20 calls sent at once: the node plans one at a time and answers every call that arrives meanwhile
+    "busy" at once; the 20 requests arrive within milliseconds, the solve takes ~0.5 s, so exactly one is
+    planned and 19 are busy."""
     rig = PlannerRig(clients=20)
     try:
         futures = [c.call_async(PlanGrasp.Request(motion="3d1", intervals=N, publish=False)) for c in rig.clients]
@@ -137,7 +140,7 @@ def test_row10_twenty_concurrent_calls_are_each_answered(ros):
         answers = [f.result() for f in futures]
         planned = [a for a in answers if a.success]
         busy = [a for a in answers if not a.success]
-        assert planned and len(planned) + len(busy) == 20
+        assert (len(planned), len(busy)) == (1, 19), [a.message for a in answers]
         assert all(a.message.startswith("busy: planning 3d1 since") for a in busy), [a.message for a in busy]
         assert all(len(a.plan.time_from_start) > 0 for a in planned)
         again = rig.call(motion="3d1", intervals=N, publish=False)
@@ -181,7 +184,8 @@ class ControllerRig:
     """One admittance_node (left) and a probe publishing plans, joint states and both wrenches."""
 
     def __init__(self, params: list[Parameter]) -> None:
-        self.ctrl = AdmittanceNode([Parameter("side", value="left"), *params], name="admittance_left")
+        self.ctrl = AdmittanceNode([Parameter("side", value="left"), Parameter("state_decimation", value=1), *params],
+                                   name="admittance_left")  # a state message per step: each step is checked
         self.probe = Node("robustness_probe")
         self.states: list[AdmittanceState] = []
         self.probe.create_subscription(AdmittanceState, "/left/admittance/state", self.states.append, 10)
@@ -213,6 +217,13 @@ class ControllerRig:
         js = JointState(name=joint_names("left"), position=[float(x) for x in q])
         js.header.stamp = _stamp(t)
         self.pub_js.publish(js)
+
+    def start(self, msg: GraspPlan, q: np.ndarray) -> None:
+        """Publish a plan and take it at a reading just before its pre-squeeze (a plan that leaves less than the
+        pre-squeeze time is refused)."""
+        self.publish_plan(msg)
+        t_take = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec - PRESQUEEZE - 0.01
+        assert self.step(t_take, q).state == State.IDLE
 
     def step(self, t: float, q: np.ndarray, wrench_left: np.ndarray | None = None) -> AdmittanceState:
         """Lockstep: one controller step at time t; returns the state it published."""
@@ -261,7 +272,7 @@ MALFORMED = {"different lengths": "s: has", "non-monotone time": "time_from_star
 @pytest.mark.parametrize("how", list(MALFORMED))
 def test_row8_malformed_plan_is_rejected_and_the_previous_one_kept(lockstep, good_plan, how, capfd):
     q0 = good_plan.samples.q_left[0]
-    lockstep.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN)))
+    lockstep.start(plan_to_msg(good_plan, _stamp(T_PLAN)), q0)
     st = lockstep.step(T_PLAN + 0.1, q0)
     assert st.state == State.EXECUTING and st.f_p_desired == pytest.approx(30.0)
     capfd.readouterr()
@@ -276,7 +287,7 @@ def test_row8_malformed_plan_is_rejected_and_the_previous_one_kept(lockstep, goo
 
 def test_row5_nan_wrench_through_the_node_aborts_with_zero_velocity(lockstep, good_plan):
     q0 = good_plan.samples.q_left[0]
-    lockstep.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN)))
+    lockstep.start(plan_to_msg(good_plan, _stamp(T_PLAN)), q0)
     assert lockstep.step(T_PLAN + 0.1, q0).state == State.EXECUTING
     st = lockstep.step(T_PLAN + 0.102, q0, np.full(6, math.nan))
     assert st.state == State.ABORTED and st.reason == "NaN or inf in the left wrench"
@@ -284,8 +295,8 @@ def test_row5_nan_wrench_through_the_node_aborts_with_zero_velocity(lockstep, go
     st = lockstep.step(T_PLAN + 0.104, q0)
     assert st.state == State.ABORTED and list(st.commanded_qd) == [0.0] * 6, "latched: good data does not re-arm"
     lockstep.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN + 1.0)))
-    st = lockstep.step(T_PLAN + 0.9, q0)
-    assert st.state == State.PRESQUEEZE, "a new plan re-arms"
+    assert lockstep.step(T_PLAN + 0.4, q0).state == State.IDLE, "a new plan in time re-arms"
+    assert lockstep.step(T_PLAN + 0.9, q0).state == State.PRESQUEEZE
 
 
 def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_plan):
@@ -294,7 +305,7 @@ def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_pla
         rig.inputs(0.0, good_plan.samples.q_left[0])  # one reading of each stream, then they stop
         _spin_until(rig.executor, lambda: rig.states and rig.states[-1].reason == "no plan", 10.0)
         now = rig.ctrl.get_clock().now().nanoseconds * 1e-9
-        rig.publish_plan(plan_to_msg(good_plan, _stamp(now + 0.3)))  # pre-squeeze is due at once
+        rig.publish_plan(plan_to_msg(good_plan, _stamp(now + PRESQUEEZE + 0.05)))  # pre-squeeze is due at once
         _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
         st = rig.states[-1]
         assert st.reason.startswith("joint state is ") and st.reason.endswith(" ms old (limit 20 ms)"), st.reason
@@ -313,7 +324,7 @@ def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tm
                                   lambda m: commands.append(list(m.data)), 10)
     try:
         q0 = good_plan.samples.q_left[0]
-        rig.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN)))
+        rig.start(plan_to_msg(good_plan, _stamp(T_PLAN)), q0)
         t = T_PLAN + 0.1
         for _ in range(20):  # 500 Hz readings, each answered: EXECUTING
             count = len(rig.states)
@@ -325,11 +336,10 @@ def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tm
             while time.monotonic() < end:
                 rig.executor.spin_once(timeout_sec=0.001)
         assert any(any(c) for c in commands), "the controller moved the arm while fed"
-        t_stop = time.monotonic()
         _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
         st = rig.states[-1]
         assert st.reason.startswith("joint state silent for ") and st.reason.endswith(" ms (limit 20 ms)"), st.reason
-        assert 20.0 < float(st.reason.split()[4]) < 1000.0 and time.monotonic() - t_stop < 1.0
+        assert float(st.reason.split()[4]) > 20.0, "fires only past the limit (how soon: benchmarks/timing_bench.py)"
         assert list(st.commanded_qd) == [0.0] * 6
         _spin_until(rig.executor, lambda: commands and commands[-1] == [0.0] * 6, 10.0)
     finally:

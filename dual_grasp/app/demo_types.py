@@ -14,9 +14,9 @@ if TYPE_CHECKING:
 
 STATE_DECIMATION = 5
 # s between the plan's stamping and the start of the pre-squeeze: sim time stands still until the
-# simulator is built in lockstep; in realtime the wall clock does not (plan transfer, 0.3 s to decode it
-# and to build the MuJoCo scene)
-START_MARGIN = {"lockstep": 0.2, "realtime": 1.0}
+# simulator is built in lockstep; in realtime the wall clock does not (the plan's transfer to three readers
+# takes 0.15-2 s here, and a controller refuses a plan that leaves it less than its pre-squeeze)
+START_MARGIN = {"lockstep": 0.2, "realtime": 1.5}
 VIDEO_FPS = 25.0  # frames per s of sim time (played back at real speed)
 
 

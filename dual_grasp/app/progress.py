@@ -19,8 +19,9 @@ class Progress:
 
     def update(self, clock: float, phase: str) -> None:
         """Redraw for the clock reading ``clock`` (s); without a terminal, one line per 10 %."""
-        t = clock - self.t_zero
-        frac = min(max(t / self.t_end, 0.0), 1.0)
+        # before the first reading the clock may read 0 (or the wall clock a stamp of 1.8e9 s): nothing has run
+        t = min(max(clock - self.t_zero, 0.0), self.t_end)
+        frac = t / self.t_end if self.t_end > 0 else 1.0
         step = int(frac * (100 if self.tty else 10))
         if step == self._shown:
             return

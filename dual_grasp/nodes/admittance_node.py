@@ -12,10 +12,15 @@ F/T wrench is payload-compensated and expressed about the palm centre. ``wrench_
 driver that publishes the wrench the tool exerts on the environment (−1) to this node's
 convention, the environment on the tool (+1, docs/sim.md).
 
-Parameters: ``side`` ('left' | 'right'), ``scene_file`` ('' = shipped), ``gains_file``
-('' = shipped config/admittance.yaml), ``rate`` (Hz, 500), ``trigger`` ('timer' | 'joint_states'),
-``watchdog`` (true), ``wrench_sign`` (+1 | −1), ``state_decimation`` (publish AdmittanceState every
-N-th step and on every state change; 1).
+Parameters (:data:`PARAMS`, each with its unit and valid values): ``side`` ('left' | 'right'),
+``scene_file`` ('' = shipped), ``gains_file`` ('' = shipped config/admittance.yaml), ``rate`` (Hz, 500),
+``trigger`` ('timer' | 'joint_states'), ``watchdog`` (true), ``wrench_sign`` (+1 | −1), ``state_decimation``
+(publish AdmittanceState every N-th step and on every state change; 5, i.e. 100 Hz).
+
+State changes are logged at INFO with their reason; HOLDING means the plan has been executed. A plan
+whose stamp leaves less than the gains' ``presqueeze_time`` is refused (the node stays as it was and says
+why). On every way out (SIGINT, SIGTERM, an error) the node commands zero velocity first: the UR forward
+velocity controller would otherwise keep the last command.
 
 ``trigger: joint_states`` (recommended with hardware, and what the realtime simulator is run with) steps
 once per hardware cycle, when the joint state and both wrenches of one stamp are in (the UR driver's
@@ -56,8 +61,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dual_grasp.control import AdmittanceController, State, load_gains
-from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
@@ -70,8 +76,23 @@ from dual_grasp.nodes.interfaces import (
     state_topic,
     wrench_topic,
 )
+from dual_grasp.nodes.params import NodeParam, declare
 
 WATCHDOG_PERIOD = 0.005  # s, steady clock
+NODE_NAME = "admittance_node"
+PARAMS = (
+    NodeParam("side", "left", "the arm this controller drives", choices=SIDES),
+    NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
+    NodeParam("gains_file", "", "admittance gains YAML file; '' = the shipped config/admittance.yaml"),
+    NodeParam("rate", 500.0, "step rate with trigger 'timer'", "Hz", low=1.0, high=2000.0),
+    NodeParam("trigger", "timer", "step on a timer of the node's clock, or on each joint state (use with hardware)",
+              choices=("timer", "joint_states")),
+    NodeParam("watchdog", True, "with trigger 'joint_states': abort when a stream is silent for stale_timeout"),
+    NodeParam("wrench_sign", 1.0, "+1: the wrench is the environment on the tool; -1: the tool on the environment",
+              choices=(1.0, -1.0)),
+    NodeParam("state_decimation", 5, "publish AdmittanceState every N-th step (and on every state change)",
+              low=1, high=500),
+)
 
 
 def _seconds(stamp) -> float:
@@ -81,28 +102,15 @@ def _seconds(stamp) -> float:
 class AdmittanceNode(Node):
     """Thin ROS adapter around one :class:`AdmittanceController`."""
 
-    def __init__(self, parameter_overrides: list[Parameter] | None = None, name: str = "admittance_node") -> None:
+    NODE_NAME = NODE_NAME
+
+    def __init__(self, parameter_overrides: list[Parameter] | None = None, name: str = NODE_NAME) -> None:
         super().__init__(name, parameter_overrides=parameter_overrides)
-        side = self.declare_parameter("side", "left").value
-        if side not in SIDES:
-            raise ConfigError("side", f"must be 'left' or 'right', got {side!r}")
-        scene_file = self.declare_parameter("scene_file", "").value
-        gains_file = self.declare_parameter("gains_file", "").value
-        rate = float(self.declare_parameter("rate", 500.0).value)
-        trigger = self.declare_parameter("trigger", "timer").value
-        watchdog = self.declare_parameter("watchdog", True).value
-        if not isinstance(watchdog, bool):
-            raise ConfigError("watchdog", f"must be true or false, got {watchdog!r}")
-        self.wrench_sign = float(self.declare_parameter("wrench_sign", 1.0).value)
-        self._decimation = int(self.declare_parameter("state_decimation", 1).value)
-        if self._decimation < 1:
-            raise ConfigError("state_decimation", f"must be >= 1, got {self._decimation}")
-        if trigger not in ("timer", "joint_states"):
-            raise ConfigError("trigger", f"must be 'timer' or 'joint_states', got {trigger!r}")
-        if not rate > 0:
-            raise ConfigError("rate", f"must be > 0 Hz, got {rate}")
-        if self.wrench_sign not in (1.0, -1.0):
-            raise ConfigError("wrench_sign", f"must be +1 or -1, got {self.wrench_sign}")
+        v = declare(self, PARAMS)
+        side, trigger, rate = str(v["side"]), str(v["trigger"]), float(v["rate"])
+        self.wrench_sign = float(v["wrench_sign"])
+        self._decimation = int(v["state_decimation"])
+        scene_file, gains_file, watchdog = str(v["scene_file"]), str(v["gains_file"]), bool(v["watchdog"])
         self.side = side
         scene = load_scene(scene_file or None)
         self.ctrl = AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)),
@@ -120,6 +128,7 @@ class AdmittanceNode(Node):
         self._t_stepped = -np.inf
         self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
         self._t_watch = -math.inf
+        self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
         self.pub_cmd = self.create_publisher(Float64MultiArray, command_topic(side), 10)
         self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
@@ -146,8 +155,36 @@ class AdmittanceNode(Node):
         except DualGraspError as exc:
             self.get_logger().error(f"plan rejected, previous plan kept: {exc}")
             return
-        self.ctrl.load_plan(plan, _seconds(msg.header.stamp))
-        self.get_logger().info(f"plan {plan.motion!r} loaded, s = 0 at t = {_seconds(msg.header.stamp):.3f} s")
+        self._pending = (plan, _seconds(msg.header.stamp))
+        if not self._step_on_joints:  # the node's clock is the controller's: judge the start now
+            self._take_plan(self._now())
+
+    def _take_plan(self, t: float) -> None:
+        """Load the pending plan if its start leaves the pre-squeeze time at ``t`` (s, the controller's clock).
+
+        Stepping on the hardware's stamps, this runs at the first reading after the plan came: before it
+        the hardware's clock is unknown (the simulator only starts it when it has the plan too)."""
+        plan, t_start = self._pending
+        self._pending = None
+        lead, presqueeze = t_start - t, self.ctrl.gains.presqueeze_time
+        if lead < presqueeze and not self.ctrl.active:
+            self.get_logger().error(
+                f"plan refused, staying {self.ctrl.state.name}: it starts in {lead:.2f} s, less than the "
+                f"{presqueeze:g} s pre-squeeze (presqueeze_time of the gains); request it with start_delay >= "
+                f"{presqueeze:g} s")
+            return
+        self.ctrl.load_plan(plan, t_start)
+        self.get_logger().info(f"plan {plan.motion!r} loaded at t = {t:.3f} s: pre-squeeze from "
+                               f"t = {t_start - presqueeze:.3f} s, s = 0 at t = {t_start:.3f} s")
+
+    def stop_robot(self, _executor: object = None) -> None:
+        """Zero velocity to this arm (every exit path of the node): the UR forward velocity controller holds the
+        last command it got, so a process that ends without this leaves the arm moving."""
+        if self.ctrl.active:
+            self.ctrl.abort("node shutting down")
+        for _ in range(3):  # reliable, but a late joiner or a full queue must not keep the last velocity
+            self.pub_cmd.publish(cdr.encode_float64_array([0.0] * 6))
+        self.get_logger().info("zero velocity commanded (node shutting down)")
 
     def _on_joints(self, data: bytes) -> None:
         try:
@@ -207,15 +244,20 @@ class AdmittanceNode(Node):
 
     def _on_timer(self, t: float | None = None) -> None:
         t = self._now() if t is None else t
+        if self._pending is not None:
+            self._take_plan(t)
         q = self._q if self._q is not None else np.full(6, np.nan)
         cmd = self.ctrl.step(t, q, self._wrench["left"], self._wrench["right"], None,
                              (self._t_q, self._t_w["left"], self._t_w["right"]))
         qd = cmd.qd.tolist()
         self.pub_cmd.publish(cdr.encode_float64_array(qd))
         self.commands_published += 1
-        if int(cmd.state) == self._last_state and self.commands_published % self._decimation:
+        changed = int(cmd.state) != self._last_state
+        if not changed and self.commands_published % self._decimation:
             return
         self._last_state = int(cmd.state)
+        if changed:
+            self._log_transition(State(cmd.state), cmd.reason, t)
         st = self._state
         st.header.stamp.sec, st.header.stamp.nanosec = cdr.split_ns(round(t * 1e9))
         st.state = int(cmd.state)
@@ -241,6 +283,12 @@ class AdmittanceNode(Node):
         self.states_published += 1
 
 
+    def _log_transition(self, state: State, reason: str, t: float) -> None:
+        done = ("; the plan is executed: stop the recorder now, then the controllers (Ctrl-C)"
+                if state is State.HOLDING else "")
+        self.get_logger().info(f"{state.name} at t = {t:.3f} s" + (f": {reason}" if reason else "") + done)
+
+
 def _vec(v, a: np.ndarray) -> None:
     v.x, v.y, v.z = float(a[0]), float(a[1]), float(a[2])
 
@@ -252,7 +300,7 @@ def _wrench(w, a: np.ndarray) -> None:
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``admittance_node --ros-args -p side:=left``."""
-    return run_node(AdmittanceNode, args, executor=EventsExecutor)
+    return run_node(AdmittanceNode, args, executor=EventsExecutor, on_stop=AdmittanceNode.stop_robot)
 
 
 if __name__ == "__main__":

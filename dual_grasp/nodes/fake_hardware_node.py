@@ -58,7 +58,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES, load_scene
@@ -75,34 +75,39 @@ from dual_grasp.nodes.interfaces import (
     joint_states_topic,
     wrench_topic,
 )
+from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
 PERIOD = 0.002  # s, one physics step
+NODE_NAME = "fake_hardware_node"
+PARAMS = (
+    NodeParam("mode", "lockstep", "lockstep: sim time, a step once both controllers answered; realtime: 2 ms "
+              "wall-clock steps", choices=MODES),
+    NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
+    NodeParam("realtime_priority", 50, "realtime: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling",
+              low=0, high=99),
+    NodeParam("spin_wait", 0.0002, "realtime: the last part of each period polled instead of slept", "s",
+              low=0.0, high=PERIOD),
+    NodeParam("cpu_dma_latency", 0, "realtime: /dev/cpu_dma_latency request while stepping, -1 = leave the "
+              "system's setting", "µs", low=-1),
+)
 
 
 class FakeHardwareNode(Node):
     """Thin ROS adapter around :class:`dual_grasp.sim.Simulator`."""
 
+    NODE_NAME = NODE_NAME
+
     def __init__(self, parameter_overrides: list[Parameter] | None = None) -> None:
-        super().__init__("fake_hardware_node", parameter_overrides=parameter_overrides)
-        self.mode = self.declare_parameter("mode", "lockstep").value
-        if self.mode not in MODES:
-            raise ConfigError("mode", f"must be one of {MODES}, got {self.mode!r}")
-        self.scene = load_scene(self.declare_parameter("scene_file", "").value or None)
-        self.realtime_priority = self.declare_parameter("realtime_priority", 50).value
-        if isinstance(self.realtime_priority, bool) or self.realtime_priority not in range(100):
-            raise ConfigError("realtime_priority", f"must be an integer in [0, 99] (0: normal scheduling), got "
-                                                   f"{self.realtime_priority!r}")
-        spin = self.declare_parameter("spin_wait", 0.0002).value
-        if isinstance(spin, bool) or not isinstance(spin, float | int) or not 0 <= spin <= PERIOD:
-            raise ConfigError("spin_wait", f"must be a number of seconds in [0, {PERIOD}], got {spin!r}")
-        self.cpu_dma_latency = self.declare_parameter("cpu_dma_latency", 0).value
-        if isinstance(self.cpu_dma_latency, bool) or not isinstance(self.cpu_dma_latency, int) or \
-                self.cpu_dma_latency < -1:
-            raise ConfigError("cpu_dma_latency", f"must be an integer number of µs >= 0, or -1 to leave the "
-                                                 f"system's setting; got {self.cpu_dma_latency!r}")
+        super().__init__(NODE_NAME, parameter_overrides=parameter_overrides)
+        v = declare(self, PARAMS)
+        self.mode = str(v["mode"])
+        self.scene = load_scene(str(v["scene_file"]) or None)
+        self.realtime_priority = int(v["realtime_priority"])
+        spin = float(v["spin_wait"])
+        self.cpu_dma_latency = int(v["cpu_dma_latency"])
         self.sim: Simulator | None = None
         self._t0 = 0.0  # s, the clock at sim time 0
         self.t_release = np.inf
@@ -165,7 +170,8 @@ class FakeHardwareNode(Node):
         self.steps += 1
 
     def spin(self, executor: Executor, until: Callable[[], bool] | None = None) -> None:
-        """Run ``executor`` (which has this node) until ``until()`` is true (default: the context ends).
+        """Run ``executor`` (which has this node) until ``until()`` is true (default: the context ends);
+        ``run_node``'s loop.
 
         Lockstep: the executor alone (steps happen in the command callbacks). Realtime: messages are
         taken while waiting for each deadline and the step runs at it, in this thread, raised to

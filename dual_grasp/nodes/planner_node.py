@@ -12,8 +12,10 @@ once. Planner errors (DualGraspError) become ``success = false`` with their one-
 Parameters (read once at start-up; ``config/planner.yaml``):
 ``scene_file`` ('' = shipped config/scene.yaml), ``fp_mode`` ('variable'),
 ``friction_model`` ('' = scene default), ``k1``/``k2`` (negative = scene default),
-``intervals`` (0 = planner default), ``start_delay`` (s, for requests with a negative one),
-``max_iter`` (IPOPT iteration limit).
+``intervals`` (0 = planner default), ``start_delay`` (s, for requests that leave it unset, i.e. negative;
+3.5), ``gains_file`` (the controllers' gains, '' = shipped), ``max_iter`` (IPOPT iteration limit); see
+:data:`PARAMS`. A start delay shorter than the controllers' ``presqueeze_time`` is refused (the node's
+at start-up, a request's with ``success = false``): the controllers would squeeze to f_p(0) in a jump.
 
 Requests are bounded so that one cannot exhaust memory or time (docs/robustness.md, row 12):
 ``path_yaml`` at most ``MAX_PATH_YAML`` bytes, at most ``MAX_CONTROL_POINTS`` control points,
@@ -33,14 +35,13 @@ import yaml
 from builtin_interfaces.msg import Time
 from dual_grasp_msgs.msg import GraspPlan
 from dual_grasp_msgs.srv import PlanGrasp
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.path import Path, motion_path
@@ -49,12 +50,25 @@ from dual_grasp.model.scene import Scene, load_scene
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import plan_to_msg
 from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_SERVICE, PLAN_TOPIC, SERVICE_QOS
+from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
 from dual_grasp.planning.planner import MAX_INTERVALS
 
 NODE_NAME = "planner_node"
 MAX_PATH_YAML = 64 * 1024  # bytes of an inline path YAML
 MAX_CONTROL_POINTS = 200  # per path; the shipped paths have 8-12
+PARAMS = (
+    NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
+    NodeParam("gains_file", "", "the controllers' gains YAML, for their pre-squeeze time; '' = shipped"),
+    NodeParam("fp_mode", "variable", "default f_p mode", choices=FP_MODES),
+    NodeParam("friction_model", "", "default friction model; '' = the scene's", choices=("", *FRICTION_MODELS)),
+    NodeParam("k1", -1.0, "weight of f_p in the cost (eq 29a); negative = the scene's", "1/N"),
+    NodeParam("k2", -1.0, "weight of the jerk in the cost (eq 29a); negative = the scene's"),
+    NodeParam("intervals", 0, "shooting intervals N; 0 = the planner's default", low=0, high=MAX_INTERVALS),
+    NodeParam("start_delay", 3.5, "from a request to the execution start (s = 0), for requests that leave it "
+              "unset; at least the controllers' pre-squeeze", "s", low=0.0, high=3600.0),
+    NodeParam("max_iter", 1000, "IPOPT iteration limit", low=1, high=100000),
+)
 
 
 @dataclass(frozen=True)
@@ -67,6 +81,7 @@ class Defaults:
     k2: float | None
     intervals: int | None
     start_delay: float
+    presqueeze_time: float  # s, the controllers' pre-squeeze: no plan may start sooner
     max_iter: int
 
 
@@ -85,10 +100,12 @@ class Request:
 class PlannerNode(Node):
     """Serves ``/planner/plan_grasp`` and publishes plans on ``/dual_grasp/plan``."""
 
+    NODE_NAME = NODE_NAME
+
     def __init__(self, parameter_overrides: list[Parameter] | None = None) -> None:
         super().__init__(NODE_NAME, parameter_overrides=parameter_overrides)
-        self.scene: Scene = load_scene(self._param("scene_file", "", "scene YAML file; '' = shipped default") or None)
         self.defaults = self._read_defaults()
+        self.scene: Scene = load_scene(str(self.get_parameter("scene_file").value) or None)
         self._busy = threading.Lock()
         self._busy_with = ""
         self._busy_since = 0.0
@@ -101,37 +118,18 @@ class PlannerNode(Node):
         )
 
     # ------------------------------------------------------------------ parameters
-    def _param(self, name: str, default: float | int | str, description: str) -> float | int | str:
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        try:
-            return self.declare_parameter(name, default, descriptor).value
-        except InvalidParameterTypeException:
-            raise ConfigError(name, f"must be of type {type(default).__name__} (e.g. {default!r})") from None
-
     def _read_defaults(self) -> Defaults:
-        fp_mode = str(self._param("fp_mode", "variable", f"default f_p mode: {' | '.join(FP_MODES)}"))
-        friction = str(self._param("friction_model", "", f"{' | '.join(FRICTION_MODELS)}; '' = scene default"))
-        k1 = float(self._param("k1", -1.0, "weight of f_p in the cost (eq 29a), 1/N; negative = scene default"))
-        k2 = float(self._param("k2", -1.0, "weight of u^T u in the cost (eq 29a); negative = scene default"))
-        intervals = int(self._param("intervals", 0, "shooting intervals N; 0 = planner default"))
-        start_delay = float(self._param("start_delay", 1.0, "s from a request to the execution start"))
-        max_iter = int(self._param("max_iter", 1000, "IPOPT iteration limit"))
-        if fp_mode not in FP_MODES:
-            raise ConfigError("fp_mode", f"must be one of {', '.join(FP_MODES)}, got {fp_mode!r}")
-        if friction and friction not in FRICTION_MODELS:
-            raise ConfigError("friction_model", f"must be '' or one of {', '.join(FRICTION_MODELS)}, got {friction!r}")
-        for name, v in (("k1", k1), ("k2", k2), ("start_delay", start_delay)):
-            if not math.isfinite(v):
-                raise ConfigError(name, f"must be a finite number, got {v!r}")
-        if not 0 <= intervals <= MAX_INTERVALS:
-            raise ConfigError("intervals", f"must be >= 0 (0 = planner default), <= {MAX_INTERVALS}; got {intervals}")
-        if max_iter < 1:
-            raise ConfigError("max_iter", f"the IPOPT iteration limit must be >= 1, got {max_iter}")
-        if start_delay < 0:
-            raise ConfigError("start_delay", f"must be >= 0 s, got {start_delay}")
+        v = declare(self, PARAMS)
+        presqueeze = load_gains(str(v["gains_file"]) or None).presqueeze_time
+        start_delay = float(v["start_delay"])
+        if start_delay < presqueeze:
+            raise ConfigError("start_delay", f"{start_delay:g} s leaves less than the controllers' {presqueeze:g} s "
+                                             f"pre-squeeze (presqueeze_time of the gains); use >= {presqueeze:g} s")
+        k1, k2, intervals = float(v["k1"]), float(v["k2"]), int(v["intervals"])
         return Defaults(
-            fp_mode=fp_mode, friction_model=friction or None, k1=k1 if k1 >= 0 else None,
-            k2=k2 if k2 >= 0 else None, intervals=intervals or None, start_delay=start_delay, max_iter=max_iter,
+            fp_mode=str(v["fp_mode"]), friction_model=str(v["friction_model"]) or None, k1=k1 if k1 >= 0 else None,
+            k2=k2 if k2 >= 0 else None, intervals=intervals or None, start_delay=start_delay,
+            presqueeze_time=presqueeze, max_iter=int(v["max_iter"]),
         )  # fmt: skip
 
     # ------------------------------------------------------------------ service
@@ -198,6 +196,10 @@ class PlannerNode(Node):
         for name in ("k1", "k2", "start_delay"):
             if not math.isfinite(getattr(request, name)):
                 raise ConfigError(name, f"must be a finite number, got {getattr(request, name)!r}")
+        if 0 <= request.start_delay < d.presqueeze_time:
+            raise ConfigError("start_delay", f"{request.start_delay:g} s leaves less than the controllers' "
+                                             f"{d.presqueeze_time:g} s pre-squeeze; use >= {d.presqueeze_time:g} s, "
+                                             f"or leave it unset (-1) for the node's {d.start_delay:g} s")
         if request.intervals < 0:
             raise ConfigError("intervals", f"must be >= 0 (0 = node default), got {request.intervals}")
         options = PlanOptions(

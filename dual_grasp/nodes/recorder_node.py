@@ -23,24 +23,22 @@ from __future__ import annotations
 
 import importlib
 import os
-import signal
 import struct
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 
 from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.nodes._runner import run_node
 from dual_grasp.recording.bag import BagWriter, QosProfile, qos_yaml
 from dual_grasp.recording.schemas import starts_with_header
 
@@ -97,8 +95,10 @@ def subscription_qos(offers: Sequence[QoSProfile], depth: int) -> QoSProfile:
 class RecorderNode(Node):
     """Discovers topics, subscribes serialized, hands bytes and times to a :class:`BagWriter`."""
 
+    NODE_NAME = "recorder"
+
     def __init__(self, **kwargs: object) -> None:
-        super().__init__("recorder", **kwargs)
+        super().__init__(self.NODE_NAME, **kwargs)
         self.declare_parameter("output", "")
         self.declare_parameter("topics", Parameter.Type.STRING_ARRAY)
         self.declare_parameter("exclude", Parameter.Type.STRING_ARRAY)
@@ -224,27 +224,7 @@ def drain(executor: Executor, node: RecorderNode, quiet: float = 0.1, limit: flo
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script: record until SIGINT/SIGTERM, then drain, finalise and print the counts."""
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
-        node = RecorderNode()
-        executor = make_executor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-        drain(executor, node)
-        return 0
-    except DualGraspError as exc:
-        print(f"recorder_node: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(RecorderNode, args, executor=make_executor, on_stop=lambda node, ex: drain(ex, node))
 
 
 if __name__ == "__main__":

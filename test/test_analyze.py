@@ -206,7 +206,8 @@ def test_analyze_ground_truth_bag(plan, tmp_path: Path) -> None:
     assert report.splitlines()[2] == "**Box held: yes** — " + "; ".join(v["reasons"]) + "."
     assert m["slip_flags"] == {side: {"onsets": 0, "flagged_s": 0.0, "first_t": None} for side in ("left", "right")}
     assert "controller slip flag (its F/T friction estimate, not ground truth): left never set" in report
-    for f in (f"3d1_constant_{plan.params.friction_model}_{k}.png" for k in ("palm_forces", "net_force", "joint_ratios")):
+    for k in ("palm_forces", "net_force", "joint_ratios"):
+        f = f"3d1_constant_{plan.params.friction_model}_{k}.png"
         assert (tmp_path / "out" / f).stat().st_size > 10_000
 
 
@@ -241,6 +242,29 @@ def test_analyze_bad_input_one_line_exit_2(tmp_path: Path) -> None:
     BagWriter(empty).close()
     r = _analyze(empty, tmp_path / "out")
     assert r.returncode == 2 and "--plan" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_recorded_plan_is_read_as_msg_to_plan_reads_it(plan, tmp_path: Path) -> None:
+    """One reader (recording.plan_msg) for rclpy and rosbags messages: exact round trip, the same errors."""
+    from dual_grasp.analysis.run import load_run
+
+    good = tmp_path / "good.mcap"
+    w = BagWriter(good)
+    w.add_topic("/dual_grasp/plan", "dual_grasp_msgs/msg/GraspPlan")
+    w.write("/dual_grasp/plan", cdr(plan_to_msg(plan, _stamp(T0_NS))), T0_NS)
+    w.close()
+    got = load_run(good).plan
+    for k in ("t", "theta", "q_left", "qd_right", "f_left", "t_right_N"):
+        assert np.array_equal(getattr(got.samples, k), getattr(plan.samples, k)), k
+    msg = plan_to_msg(plan, _stamp(T0_NS))
+    msg.left_trajectory.joint_names = msg.left_trajectory.joint_names[:5]
+    bad = tmp_path / "bad.mcap"
+    w = BagWriter(bad)
+    w.add_topic("/dual_grasp/plan", "dual_grasp_msgs/msg/GraspPlan")
+    w.write("/dual_grasp/plan", cdr(msg), T0_NS)
+    w.close()
+    r = _analyze(bad, tmp_path / "out")
+    assert r.returncode == 2 and "left_trajectory.joint_names: must name 6 joints, got 5" in r.stderr, r.stderr
 
 
 def test_object_kinematics_known_motion() -> None:

@@ -17,14 +17,11 @@ one, with R_0l = R_0b·R_bl.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
@@ -36,6 +33,7 @@ from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.plan import SCHEMA, SIDES, Plan
 from dual_grasp.model.rotations import continuous_quats, pose_distance
 from dual_grasp.recording.bag import read_bag
+from dual_grasp.recording.plan_msg import plan_from_msg
 
 PLAN_TOPIC = "/dual_grasp/plan"
 OBJECT_TOPIC = "/sim/object_pose"
@@ -106,65 +104,6 @@ def _pose_matrix(p: Any) -> np.ndarray:
     return T
 
 
-def plan_from_msg(msg: Any) -> Plan:
-    """A Plan from a deserialized ``dual_grasp_msgs/GraspPlan`` (rosbags object; field names of the .msg).
-
-    The mirror of ``dual_grasp.nodes.convert.msg_to_plan`` without ROS; validation is
-    :meth:`Plan.from_dict`'s (so :func:`dual_grasp.model.plan.parse_samples`'s).
-    """
-    n = len(msg.time_from_start)
-
-    def arr(x: Any) -> np.ndarray:
-        return np.asarray(x, dtype=float)
-
-    def rows(x: Any, name: str) -> np.ndarray:
-        a = arr(x)
-        if a.size != 3 * n:
-            raise ConfigError(f"GraspPlan.{name}", f"has {a.size} entries, expected 3·n = {3 * n}")
-        return a.reshape(n, 3)
-
-    samples: dict[str, Any] = {"t": arr(msg.time_from_start)}
-    for k in ("s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd"):
-        samples[k] = arr(getattr(msg, k))
-    samples["r"] = np.array([_xyz(p.position) for p in msg.object_poses]).reshape(-1, 3)
-    samples["rd"] = np.array([_xyz(v.linear) for v in msg.object_twists]).reshape(-1, 3)
-    samples["omega"] = np.array([_xyz(v.angular) for v in msg.object_twists]).reshape(-1, 3)
-    samples["rdd"] = np.array([_xyz(v.linear) for v in msg.object_accels]).reshape(-1, 3)
-    samples["omegad"] = np.array([_xyz(v.angular) for v in msg.object_accels]).reshape(-1, 3)
-    samples["theta"] = rows(msg.theta, "theta")
-    for side in SIDES:
-        pts = getattr(msg, f"{side}_trajectory").points
-        samples[f"q_{side}"] = np.array([arr(p.positions) for p in pts]).reshape(-1, 6)
-        samples[f"qd_{side}"] = np.array([arr(p.velocities) for p in pts]).reshape(-1, 6)
-    samples["f_left"] = rows(msg.f_left, "f_left")
-    samples["f_right"] = rows(msg.f_right, "f_right")
-    samples["t_left_N"] = arr(msg.t_left_n)
-    samples["t_right_N"] = arr(msg.t_right_n)
-    try:
-        path = yaml.safe_load(msg.path_yaml) or {}
-        extras = json.loads(msg.extras_json) if msg.extras_json else {}
-    except (yaml.YAMLError, json.JSONDecodeError) as exc:
-        raise ConfigError("GraspPlan.path_yaml/extras_json", f"not parsable ({exc})") from None
-    d = {
-        "schema": SCHEMA, "motion": msg.motion, "fp_mode": msg.fp_mode, "t_e": float(msg.t_e),
-        "objective": float(msg.objective),
-        "solver": {"name": msg.solver_name, "status": msg.solver_status, "success": bool(msg.solver_success),
-                   "iterations": int(msg.iterations), "wall_time_s": float(msg.solve_time),
-                   "intervals": int(msg.intervals), "build_time_s": float(msg.build_time),
-                   "t_lb": None if math.isnan(msg.t_lb) else float(msg.t_lb)},
-        "params": {"mass": float(msg.mass), "inertia": arr(msg.inertia).reshape(3, 3), "mu": float(msg.mu),
-                   "mu_star": float(msg.mu_star), "contact_radius": float(msg.contact_radius),
-                   "width": float(msg.width), "e_x": float(msg.e_x), "e_y": float(msg.e_y),
-                   "R_bl": arr(msg.r_bl).reshape(3, 3), "fp_min": float(msg.fp_min), "fp_max": float(msg.fp_max),
-                   "qd_max": arr(msg.qd_max), "u_max": arr(msg.u_max), "k1": float(msg.k1), "k2": float(msg.k2),
-                   "g": float(msg.g), "friction_model": msg.friction_model},
-        "robots": {s: {"base": _pose_matrix(getattr(msg, f"{s}_base")), "tool": _pose_matrix(getattr(msg, f"{s}_tool"))}
-                   for s in SIDES},
-        "path": path, "samples": samples, "extras": extras,
-    }  # fmt: skip
-    return Plan.from_dict(d, "GraspPlan")
-
-
 def _joint_arrays(records: list[tuple[int, Any]], side: str, t0_ns: int) -> tuple[np.ndarray, ...]:
     names = [f"{side}_{j}" for j in UR10E_JOINT_NAMES]
     q, qd = [], []
@@ -192,7 +131,7 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
     if plan is None:
         if not rec_plan:
             raise ConfigError("--plan", f"{os.fspath(bag)} has no {PLAN_TOPIC} message; pass the plan.json with --plan")
-        plan, source = plan_from_msg(rec_plan[-1][1]), f"recorded {PLAN_TOPIC}"
+        plan, source = plan_from_msg(rec_plan[-1][1], Plan.from_dict, SCHEMA), f"recorded {PLAN_TOPIC}"
     else:
         source = "--plan"
     if t0_ns is None:

@@ -5,9 +5,9 @@ bit for bit; the robot frames (4×4 → Pose → 4×4) to rounding (~1e-16). Ori
 the object are sent as quaternions for ROS consumers *and* as the XYZ Euler angles
 θ the plan holds, because a quaternion does not give back the Euler branch.
 
-Validation of a received message is that of plan.json (:meth:`Plan.from_dict`, which
-runs :func:`dual_grasp.model.plan.parse_samples`); its field names are translated
-to the message's, so a ConfigError says which message field is wrong.
+Reading a received message is :func:`dual_grasp.recording.plan_msg.plan_from_msg`, the same
+reader ``dual-grasp analyze`` uses on recorded plans: the message's own shape, then plan.json's
+validation (:meth:`Plan.from_dict`), with errors naming the message field.
 
 Float64 sequences go through ``array.array``/``numpy`` buffers; only the per-sample
 messages (Pose, Twist, Accel, JointTrajectoryPoint) are built one by one, with
@@ -17,11 +17,9 @@ slot-filling constructors (a 2000-sample plan converts in ~10-20 ms).
 from __future__ import annotations
 
 import array
-import contextlib
-import gc
 import json
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -32,24 +30,12 @@ from geometry_msgs.msg import Accel, Point, Pose, Quaternion, Twist, Vector3
 from scipy.spatial.transform import Rotation
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.model.plan import SCHEMA, SIDES, Plan, plain_data
+from dual_grasp.model.plan import SCHEMA, Plan, plain_data
+from dual_grasp.recording.plan_msg import SCALAR_SAMPLES, gc_paused, plan_from_msg
 
 FRAME_ID = "world"  # F_0
-
-# plan.json key → GraspPlan field, for error messages about a received message.
-_MSG_FIELD = {
-    "samples.t": "time_from_start", "samples.r": "object_poses", "samples.rd": "object_twists.linear",
-    "samples.omega": "object_twists.angular", "samples.rdd": "object_accels.linear",
-    "samples.omegad": "object_accels.angular", "samples.q_left": "left_trajectory.points.positions",
-    "samples.qd_left": "left_trajectory.points.velocities", "samples.q_right": "right_trajectory.points.positions",
-    "samples.qd_right": "right_trajectory.points.velocities", "samples.t_left_N": "t_left_n",
-    "samples.t_right_N": "t_right_n", "params.R_bl": "r_bl", "params.friction_model": "friction_model",
-    "solver": "solver_*", "path": "path_yaml",
-}  # fmt: skip
-_SCALARS = ("s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd")
 
 # Per-sample messages are built by filling their slots: rosidl_generator_py messages (Jazzy)
 # keep field <name> in slot _<name> next to _check_fields, and their __init__ builds
@@ -166,9 +152,9 @@ def plan_to_msg(plan: Plan, stamp: Time) -> GraspPlan:
     msg.extras_json = json.dumps(plain_data(plan.extras)) if plan.extras else ""
 
     msg.time_from_start = _seq(smp.t)
-    for name in _SCALARS:
+    for name in SCALAR_SAMPLES:
         setattr(msg, name, _seq(getattr(smp, name)))
-    with _gc_paused():
+    with gc_paused():
         _fill_per_sample(msg, plan, stamp)
     msg.theta = _seq(smp.theta)
     msg.f_left = _seq(smp.f_left)
@@ -193,24 +179,8 @@ def _fill_per_sample(msg: GraspPlan, plan: Plan, stamp: Time) -> None:
     msg.right_trajectory = _trajectory("right", stamp, smp.q_right, smp.qd_right, durations)
 
 
-@contextlib.contextmanager
-def _gc_paused() -> Iterator[None]:
-    """No cyclic garbage collection while tens of thousands of small messages are created.
-
-    Those allocations would trigger full collections of the whole process (~0.1 s in a
-    node that has imported casadi and scipy); the messages hold no reference cycles.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
 def msg_to_plan(msg: GraspPlan) -> Plan:
-    """Translate a GraspPlan message back into a validated plan.
+    """Translate a GraspPlan message back into a validated plan (:func:`dual_grasp.recording.plan_msg.plan_from_msg`).
 
     Raises
     ------
@@ -219,73 +189,7 @@ def msg_to_plan(msg: GraspPlan) -> Plan:
         flattened array whose length is not 3n, non-monotone or non-uniform time, NaN,
         unknown fp_mode/friction_model, unparsable path_yaml/extras_json.
     """
-    with _gc_paused():
-        samples = _read_samples(msg)
-
-    try:
-        path = yaml.safe_load(msg.path_yaml)
-    except yaml.YAMLError as exc:
-        raise ConfigError("path_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
-    try:
-        extras = json.loads(msg.extras_json) if msg.extras_json else {}
-    except json.JSONDecodeError as exc:
-        raise ConfigError("extras_json", f"not valid JSON ({exc})") from None
-    if not isinstance(extras, dict):
-        raise ConfigError("extras_json", "must be a JSON object")
-
-    d = {
-        "schema": SCHEMA,
-        "motion": msg.motion,
-        "fp_mode": msg.fp_mode,
-        "t_e": msg.t_e,
-        "objective": msg.objective,
-        "solver": {
-            "name": msg.solver_name, "status": msg.solver_status, "success": msg.solver_success,
-            "iterations": msg.iterations, "wall_time_s": msg.solve_time, "intervals": msg.intervals,
-            "build_time_s": msg.build_time, "t_lb": None if math.isnan(msg.t_lb) else msg.t_lb,
-        },
-        "params": {
-            "mass": msg.mass, "inertia": _arr(msg.inertia).reshape(3, 3), "mu": msg.mu, "mu_star": msg.mu_star,
-            "contact_radius": msg.contact_radius, "width": msg.width, "e_x": msg.e_x, "e_y": msg.e_y,
-            "R_bl": _arr(msg.r_bl).reshape(3, 3), "fp_min": msg.fp_min, "fp_max": msg.fp_max,
-            "qd_max": _arr(msg.qd_max), "u_max": _arr(msg.u_max), "k1": msg.k1, "k2": msg.k2, "g": msg.g,
-            "friction_model": msg.friction_model,
-        },
-        "robots": {
-            side: {key: _matrix(getattr(msg, f"{side}_{key}"), f"{side}_{key}") for key in ("base", "tool")}
-            for side in SIDES
-        },
-        "path": path,
-        "samples": samples,
-        "extras": extras,
-    }  # fmt: skip
-    try:
-        return Plan.from_dict(d, "GraspPlan")
-    except ConfigError as exc:
-        raise _in_msg_terms(exc) from None
-
-
-def _read_samples(msg: GraspPlan) -> dict[str, np.ndarray]:
-    """The plan.json ``samples`` arrays of a message (shapes checked later by parse_samples)."""
-    n = len(msg.time_from_start)
-    samples: dict[str, np.ndarray] = {"t": _arr(msg.time_from_start)}
-    for name in _SCALARS:
-        samples[name] = _arr(getattr(msg, name))
-    samples["r"] = np.array([(q.position.x, q.position.y, q.position.z) for q in msg.object_poses]).reshape(-1, 3)
-    samples["rd"], samples["omega"] = _unpack_pairs(msg.object_twists)
-    samples["rdd"], samples["omegad"] = _unpack_pairs(msg.object_accels)
-    samples["theta"] = _rows(msg.theta, 3, "theta", n)
-    for side in SIDES:
-        traj: JointTrajectory = getattr(msg, f"{side}_trajectory")
-        if len(traj.joint_names) != 6:
-            raise ConfigError(f"{side}_trajectory.joint_names", f"must name 6 joints, got {len(traj.joint_names)}")
-        samples[f"q_{side}"] = _points(traj.points, "positions", f"{side}_trajectory.points")
-        samples[f"qd_{side}"] = _points(traj.points, "velocities", f"{side}_trajectory.points")
-    samples["f_left"] = _rows(msg.f_left, 3, "f_left", n)
-    samples["f_right"] = _rows(msg.f_right, 3, "f_right", n)
-    samples["t_left_N"] = _arr(msg.t_left_n)
-    samples["t_right_N"] = _arr(msg.t_right_n)
-    return samples
+    return plan_from_msg(msg, Plan.from_dict, SCHEMA)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -299,18 +203,6 @@ def _seq(a: np.ndarray) -> array.array:
     return array.array("d", np.ascontiguousarray(a, dtype=np.float64).tobytes())
 
 
-def _arr(seq: Any) -> np.ndarray:
-    """A float64 numpy copy of a sequence field (``array.array`` buffer or fixed-size ndarray)."""
-    return np.array(seq, dtype=np.float64)
-
-
-def _rows(seq: Any, width: int, field: str, n: int) -> np.ndarray:
-    a = _arr(seq)
-    if a.size != width * n:
-        raise ConfigError(field, f"has {a.size} entries, expected {width}·n = {width * n} (n = len(time_from_start))")
-    return a.reshape(n, width)
-
-
 def _vector_pairs(
     make: Callable[[Vector3, Vector3], Twist | Accel], linear: np.ndarray, angular: np.ndarray
 ) -> list[Any]:
@@ -319,13 +211,6 @@ def _vector_pairs(
         make(_vector3(a, b, c), _vector3(d, e, f))
         for (a, b, c), (d, e, f) in zip(linear.tolist(), angular.tolist(), strict=True)
     ]
-
-
-def _unpack_pairs(items: list[Any]) -> tuple[np.ndarray, np.ndarray]:
-    rows = np.array(
-        [(v.linear.x, v.linear.y, v.linear.z, v.angular.x, v.angular.y, v.angular.z) for v in items]
-    ).reshape(-1, 6)
-    return rows[:, :3], rows[:, 3:]
 
 
 def _durations(t: np.ndarray) -> list[tuple[int, int]]:
@@ -349,42 +234,8 @@ def _trajectory(
     return traj
 
 
-def _points(points: list[JointTrajectoryPoint], attr: str, field: str) -> np.ndarray:
-    seqs = [getattr(p, attr) for p in points]
-    bad = next((i for i, s in enumerate(seqs) if len(s) != 6), None)
-    if bad is not None:
-        raise ConfigError(f"{field}[{bad}].{attr}", f"must hold 6 joint values, got {len(seqs[bad])}")
-    flat = np.frombuffer(b"".join(s.tobytes() for s in seqs), dtype=np.float64) if seqs else np.empty(0)
-    return flat.reshape(-1, 6)
-
-
 def _pose(T: np.ndarray) -> Pose:
     """A (4, 4) homogeneous transform as a Pose."""
     x, y, z = np.asarray(T, dtype=float)[:3, 3].tolist()
     qx, qy, qz, qw = Rotation.from_matrix(np.asarray(T, dtype=float)[:3, :3]).as_quat().tolist()
     return Pose(position=Point(x=x, y=y, z=z), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
-
-
-def _matrix(p: Pose, field: str) -> np.ndarray:
-    """A Pose as a (4, 4) homogeneous transform."""
-    q = p.orientation
-    quat = np.array([q.x, q.y, q.z, q.w])
-    if not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
-        raise ConfigError(f"{field}.orientation", "must be a finite, non-zero quaternion")
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(quat).as_matrix()
-    T[:3, 3] = (p.position.x, p.position.y, p.position.z)
-    return T
-
-
-def _in_msg_terms(exc: ConfigError) -> ConfigError:
-    """The same error with plan.json key names replaced by GraspPlan field names."""
-    reason = str(exc)[len(exc.field) + 2 :]
-    key = exc.field
-    field = _MSG_FIELD.get(key)
-    if field is None and key.startswith("robots."):
-        _, side, which = key.split(".", 2)
-        field = f"{side}_{which}"
-    if field is None:
-        field = key.split(".", 1)[1].lower() if key.startswith(("samples.", "params.")) else key
-    return ConfigError(field, reason)

@@ -7,10 +7,12 @@ rosbags and its ε (eqs 36-37) and slip are recomputed here from the raw message
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 pytest.importorskip("rclpy")
 pytest.importorskip("dual_grasp_msgs")
@@ -23,6 +25,8 @@ from dual_grasp.model.kinematics import Arm  # noqa: E402
 from dual_grasp.model.plan import Plan  # noqa: E402
 
 FAST = dict(motion="3d1", intervals=20)
+HOLD = 0.3  # s, of the in-process lockstep run
+PERIOD = 0.002  # s, the fake hardware's step
 TOPICS = {"/clock", "/dual_grasp/plan", "/sim/object_pose"} | {
     f"/{s}/{t}" for s in ("left", "right") for t in
     ("joint_states", "force_torque_sensor_broadcaster/wrench", "forward_velocity_controller/commands",
@@ -45,7 +49,7 @@ def _read(bag: Path) -> tuple[dict[str, list], dict[str, list[int]]]:
 
 @pytest.fixture(scope="module")
 def in_process(tmp_path_factory):
-    return run_demo(DemoOptions(out=tmp_path_factory.mktemp("demo"), hold=0.3, **FAST))
+    return run_demo(DemoOptions(out=tmp_path_factory.mktemp("demo"), hold=HOLD, **FAST))
 
 
 def test_in_process_bag_has_every_topic_in_order(in_process):
@@ -61,13 +65,43 @@ def test_in_process_bag_has_every_topic_in_order(in_process):
     assert res.metrics.aborts == 0
 
 
+def _expected_steps(out: Path, plan: Plan, hold: float) -> int:
+    """2 ms steps from the plan's stamping to the first step at or after s = 1 plus the hold: the
+    start delay (params.yaml the demo wrote for the planner), t_e (plan.json) and the hold."""
+    params = yaml.safe_load((out / "params.yaml").read_text(encoding="utf-8"))
+    start_delay = params["planner_node"]["ros__parameters"]["start_delay"]
+    return math.ceil(round((start_delay + plan.t_e + hold) / PERIOD, 6))
+
+
+def _assert_gapless(stamps: list[float], count: int, topic: str) -> None:
+    """``count`` messages, one per 2 ms step: no step lost, none repeated."""
+    assert len(stamps) == count, topic
+    np.testing.assert_allclose(np.diff(stamps), PERIOD, atol=1e-6, err_msg=topic)
+
+
+def test_in_process_lockstep_records_exactly_one_message_per_step(in_process):
+    """Every ground-truth topic has one message per 2 ms step of pre-squeeze, execution and hold."""
+    res = in_process
+    count = _expected_steps(res.out, Plan.read_json(res.plan_file), HOLD)
+    msgs, _ = _read(res.bag)
+    for topic in ("/sim/object_pose", "/sim/left/contact_wrench", "/sim/right/contact_wrench"):
+        _assert_gapless([_stamp(m) for m in msgs[topic]], count, topic)
+    assert res.recorded["/clock"] == count
+
+
 def test_in_process_realtime_is_paced_by_the_wall_clock_and_completes(tmp_path):
     """--realtime in one process: the fake hardware's spin() steps every node's callbacks between
-    deadlines, through execution, hold and release; sim time never runs ahead of the wall clock."""
-    res = run_demo(DemoOptions(out=tmp_path, hold=0.2, realtime=True, **FAST))
+    deadlines, through execution, hold and release (how closely it keeps the wall clock is measured by
+    benchmarks/timing_bench.py)."""
+    hold = 0.2
+    res = run_demo(DemoOptions(out=tmp_path, hold=hold, realtime=True, **FAST))
     assert res.report.is_file() and res.metrics.aborts == 0
     assert {k: res.recorded.get(k) for k in res.published} == res.published  # nothing lost
-    assert res.sim_time > 7.0 and res.exec_wall >= 0.99 * res.sim_time - 0.05
+    msgs, _ = _read(res.bag)
+    poses = [_stamp(m) for m in msgs["/sim/object_pose"]]
+    np.testing.assert_allclose(np.diff(poses), PERIOD, atol=1e-6)  # stamps are sim time: 2 ms apart
+    t_start = _stamp(msgs["/dual_grasp/plan"][-1])
+    assert poses[-1] >= t_start + res.t_e + hold - 1e-6, "ran through the execution and the hold"
 
 
 def test_analyze_reproduces_eps_and_slip_from_raw_messages(in_process, tmp_path):
@@ -113,13 +147,19 @@ def test_analyze_reproduces_eps_and_slip_from_raw_messages(in_process, tmp_path)
 
 
 def test_processes_execute_a_plan_over_dds(tmp_path):
-    res = run_demo(DemoOptions(out=tmp_path, hold=0.2, processes=True, **FAST))
-    assert res.sim_time >= res.t_e + 3.0
+    """Each node its own process, lockstep over DDS: the recorder (started before the plan, stopped after the
+    hold) has one ground-truth message per step from its first to its last, and every controller topic."""
+    hold = 0.2
+    res = run_demo(DemoOptions(out=tmp_path, hold=hold, processes=True, **FAST))
     assert res.metrics.aborts == 0 and len(res.metrics.palms) == 2
     assert all(abs(q.eps_med) < 3.0 for q in res.metrics.palms.values())
-    for topic in TOPICS:
-        assert res.recorded.get(topic, 0) >= 1, topic
-    assert res.recorded["/sim/object_pose"] >= (res.t_e + 3.0) / 0.002 * 0.95
+    assert set(TOPICS) <= set(res.recorded), set(TOPICS) - set(res.recorded)
+    msgs, _ = _read(res.bag)
+    t_end = _stamp(msgs["/dual_grasp/plan"][-1]) + res.t_e + hold  # the simulator steps before the plan too
+    for topic in ("/sim/object_pose", "/sim/left/contact_wrench", "/sim/right/contact_wrench"):
+        stamps = [_stamp(m) for m in msgs[topic]]
+        _assert_gapless(stamps, round((stamps[-1] - stamps[0]) / PERIOD) + 1, topic)
+        assert stamps[-1] >= t_end - 1e-6, (topic, stamps[-1], t_end)  # through the hold
     logs = sorted((tmp_path / "logs").glob("*.log"))
     assert len(logs) == 5
 

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
 from dual_grasp.app.processes import RT_PRIORITY, NodeProcesses
 from dual_grasp.app.progress import Progress, phase
+from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.scene import SIDES
 
@@ -19,7 +20,7 @@ if TYPE_CHECKING:
     pass
 
 
-def run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
                    res: DemoResult, stop: threading.Event) -> object:
     import rclpy
     from dual_grasp_msgs.msg import AdmittanceState
@@ -73,8 +74,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: dict[str, object], sta
         wait(lambda: client.service_is_ready() and all(node.count_subscribers(t) >= 1 for t in recorded),
              "the nodes and the recorder to connect", 60.0)
         t0 = time.perf_counter()
-        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
-                                                     intervals=int(opts.intervals), **req))
+        future = client.call_async(request_msg(req))
         wait(future.done, "the planner", 600.0)
         res.plan_wall = time.perf_counter() - t0
         plan, t_start = accept_plan(future.result(), res)

@@ -54,6 +54,7 @@ from dual_grasp.app.demo_types import (
     DemoResult,
 )
 from dual_grasp.app.in_process import run_in_process
+from dual_grasp.app.request import PlanRequest
 from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.path import load_path, motion_path
@@ -68,14 +69,15 @@ def ros_environment() -> None:
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(1, 200)))
 
 
-def _request_fields(opts: DemoOptions) -> dict[str, object]:
-    """Validate the inputs before any node starts; PlanGrasp request fields."""
+def _plan_request(opts: DemoOptions, start_delay: float) -> PlanRequest:
+    """Validate the inputs before any node starts; the PlanGrasp request of the run."""
     load_scene(opts.scene)  # raises ConfigError naming the bad key
     if opts.path is not None:
         load_path(opts.path)
-        return {"motion": "", "path_yaml": opts.path.read_text(encoding="utf-8")}
-    motion_path(opts.motion or "")
-    return {"motion": opts.motion or "", "path_yaml": ""}
+    else:
+        motion_path(opts.motion or "")
+    return PlanRequest(motion="" if opts.path is not None else opts.motion or "", path=opts.path,
+                       fp_mode=opts.fp_mode, start_delay=start_delay, intervals=int(opts.intervals))
 
 
 def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
@@ -137,13 +139,13 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         raise ConfigError("--hold", f"must be >= 0 s, got {opts.hold}")
     if opts.video and opts.processes:
         raise ConfigError("--video", "is supported in one process only; drop --processes")
-    req = _request_fields(opts)
+    start_delay = load_gains().presqueeze_time + START_MARGIN["realtime" if opts.realtime else "lockstep"]
+    req = _plan_request(opts, start_delay)  # bad input ends here, before anything is written
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap")
     for stale in (res.bag, res.plan_file, opts.out / "run.mp4"):
         stale.unlink(missing_ok=True)
-    start_delay = load_gains().presqueeze_time + START_MARGIN["realtime" if opts.realtime else "lockstep"]
     params = write_params(opts, res.bag, start_delay)
     frames = None
     if opts.video:

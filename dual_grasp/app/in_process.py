@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
 from dual_grasp.app.progress import Progress, phase
+from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.control.gains import load_gains
 from dual_grasp.model.scene import SIDES
 
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
     from dual_grasp.sim.render import QposFrames
 
 
-def run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], start_delay: float,
+def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
                     res: DemoResult, stop: threading.Event, frames: QposFrames | None = None) -> object:
     import rclpy
     from dual_grasp_msgs.srv import PlanGrasp
@@ -49,8 +50,7 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: dict[str, object], st
             ex.add_node(n)
         client = client_node.create_client(PlanGrasp, PLAN_SERVICE)
         t0 = time.perf_counter()
-        future = client.call_async(PlanGrasp.Request(fp_mode=opts.fp_mode, publish=True, start_delay=start_delay,
-                                                     intervals=int(opts.intervals), **req))
+        future = client.call_async(request_msg(req))
         while not future.done():
             if stop.is_set():
                 raise DemoInterrupted("interrupted while planning; nothing executed")

@@ -28,6 +28,17 @@ class PlanRequest:
     publish: bool = True
 
 
+def request_msg(req: PlanRequest) -> object:
+    """``req`` as a ``dual_grasp_msgs/srv/PlanGrasp`` request (unset fields as the node's defaults)."""
+    from dual_grasp_msgs.srv import PlanGrasp
+
+    return PlanGrasp.Request(
+        motion=req.motion, path_yaml=req.path.read_text(encoding="utf-8") if req.path else "",
+        fp_mode=req.fp_mode, friction_model=req.friction_model, intervals=req.intervals, publish=req.publish,
+        start_delay=-1.0 if req.start_delay is None else req.start_delay,
+    )  # fmt: skip
+
+
 def request_plan(req: PlanRequest, timeout: float = 300.0, out: FsPath | None = None) -> str:
     """Send ``req`` to ``/planner/plan_grasp`` and return the planner's one-line answer.
 
@@ -56,12 +67,7 @@ def request_plan(req: PlanRequest, timeout: float = 300.0, out: FsPath | None = 
         if not client.wait_for_service(timeout_sec=timeout):
             raise DualGraspError(f"no {PLAN_SERVICE} within {timeout:g} s: is planner_node running, with the same "
                                  "ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE?")
-        msg = PlanGrasp.Request(
-            motion=req.motion, path_yaml=req.path.read_text(encoding="utf-8") if req.path else "",
-            fp_mode=req.fp_mode, friction_model=req.friction_model, intervals=req.intervals, publish=req.publish,
-            start_delay=-1.0 if req.start_delay is None else req.start_delay,
-        )  # fmt: skip
-        future = client.call_async(msg)
+        future = client.call_async(request_msg(req))
         while not future.done():
             if time.monotonic() > t_end:
                 raise DualGraspError(f"no answer from {PLAN_SERVICE} within {timeout:g} s (raise --timeout)")

@@ -1,4 +1,4 @@
-"""Planner benchmark (issue 4): the 4 motions × 2 f_p modes at default settings.
+"""Planner benchmark: the 4 motions × 2 f_p modes at default settings.
 
 Prints per problem: IPOPT iterations, build and solve wall time (median of --repeat runs),
 t_e, f_p statistics, t_e/t_lb, the worst fine-grid constraint ratio, the cold-start solve
@@ -62,17 +62,17 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
     prob = prepare(scene, path, mode, opts)
     builds, bounds, solves, colds = [], [], [], []
     for _ in range(repeat):
-        bound = convex_bound(prob.coeffs, prob.cones, prob.setup)
+        bound = convex_bound(prob.coeffs, prob.constraints)
         bounds.append(bound.wall_time_s)
-        guess = warm_start(bound, prob.coeffs, prob.cones, prob.setup, WARM_SLOWDOWN)
-        ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup, s_nodes=guess.x[:, 0])
+        guess = warm_start(bound, prob.coeffs, prob.constraints, prob.setup, WARM_SLOWDOWN)
+        ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
         builds.append(ocp.build_time_s)
         uniform = ocp.solve(guess)
         candidates = solve_ocp(ocp, guess, REFINE_PASSES, quiet)
         solves.append(candidates[-1].wall_time_s)
     cold = None
-    cold_guess = cold_start(prob.setup)
-    cold_ocp = ReducedOcp(prob.coeffs, prob.cones, prob.setup, s_nodes=cold_guess.x[:, 0])
+    cold_guess = cold_start(prob.setup, prob.constraints.squeeze)
+    cold_ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=cold_guess.x[:, 0])
     for _ in range(repeat):
         cold = solve_ocp(cold_ocp, cold_guess, REFINE_PASSES, quiet)[-1]
         colds.append(cold.wall_time_s)
@@ -87,9 +87,9 @@ def bench(motion: str, mode: str, repeat: int, plain: bool, friction: str | None
     if plain:
         setup2 = dataclasses.replace(prob.setup, intervals=2 * prob.setup.intervals)
         t0 = time.perf_counter()
-        p_ocp = PlainOcp(scene, path, prob.coeffs, prob.cones, setup2)
+        p_ocp = PlainOcp(scene, path, prob.coeffs, prob.constraints, setup2)
         p_res = p_ocp.solve()
-        p_plan = sample_plan(scene, path, mode, prob.model, p_res, setup2, bound.t_lb, opts.max_dt, 0.0)
+        p_plan = sample_plan(prob, p_res, setup2, bound.t_lb, opts.max_dt, 0.0)
         row.update(plain_worst=max(p_plan.extras["recheck"].values()))
         row.update(plain_obj=p_res.objective, plain_time=time.perf_counter() - t0, plain_status=p_res.status,
                    plain_iter=p_res.iterations, plain_build=p_ocp.build_time_s)  # fmt: skip

@@ -1,8 +1,13 @@
-"""Planner (issue 4): real IPOPT solves on small problems, re-checked on the fine grid."""
+"""Planner: real IPOPT solves on small problems, checked independently of the planner's own re-check.
+
+The planner re-checks every plan with the math core and raises when a constraint is exceeded, so
+asserting its re-check ratios here could not fail. Instead the plans are checked against an
+independently written Newton-Euler model of the grasp (below), against closed-form answers of
+straight-line paths, by finite differences of the sampled trajectory, and metamorphically.
+"""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import casadi as ca
@@ -14,7 +19,7 @@ from dual_grasp.errors import PhysicsError
 from dual_grasp.model import grasp
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.palms import palm_motion
-from dual_grasp.model.path import motion_path
+from dual_grasp.model.path import Path, motion_path
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
 from dual_grasp.planning.bound import convex_bound, warm_start
@@ -43,23 +48,114 @@ def plans(scene) -> dict[str, Plan]:
 def test_small_solve_converges_and_passes_recheck(plans, mode):
     plan = plans[mode]
     assert plan.solver.success and plan.solver.intervals == N_SMALL
-    assert max(plan.extras["recheck"].values()) <= 1.01
     assert plan.dt <= 0.004 + 1e-12
     s = plan.samples
     assert s.s[0] == pytest.approx(0.0, abs=1e-9) and s.s[-1] == pytest.approx(1.0, abs=1e-6)
     assert abs(s.sd[0]) < 1e-9 and abs(s.sd[-1]) < 1e-6
 
 
-def test_recheck_is_independent_of_the_ocp(plans, scene):
-    """The stored forces equal a fresh math-core evaluation of the sampled motion."""
+def _rot_xyz(theta: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) R = Rx(θx)·Ry(θy)·Rz(θz), written out here rather than taken from the model."""
+    cx, cy, cz = np.cos(theta).T
+    sx, sy, sz = np.sin(theta).T
+    return np.stack([
+        np.stack([cy * cz, -cy * sz, sy], -1),
+        np.stack([sx * sy * cz + cx * sz, -sx * sy * sz + cx * cz, -sx * cy], -1),
+        np.stack([-cx * sy * cz + sx * sz, cx * sy * sz + sx * cz, cx * cy], -1),
+    ], -2)  # fmt: skip
+
+
+def independent_friction(plan: Plan, scene, model: str) -> np.ndarray:
+    """(n, 2) friction utilisation of both palms from the plan's motion, by Newton-Euler written here.
+
+    Uses only the sampled r, θ, f_p and the time grid: r̈ and ω, ω̇ come from central differences
+    (ω from Ṙ·Rᵀ), the wrench is split as f_{l,r} = f_b/2 ± f_p·n_l with t_{l,r} = t_b/2 − r_{l,r} × f_{l,r}
+    about each contact centre, and the friction conditions are the paper's (f_T ≤ μ*·f_N and
+    |t_N| ≤ μ_t*·f_N) or the limit surface (f_T/μ*)² + (t_N/μ_t*)² ≤ f_N². Ends (2 samples) are skipped.
+    """
+    s, dt = plan.samples, plan.dt
+    R = _rot_xyz(s.theta)
+    rdd = (s.r[2:] - 2 * s.r[1:-1] + s.r[:-2]) / dt**2
+    Rd = np.gradient(R, dt, axis=0)
+    w_hat = Rd @ np.swapaxes(R, 1, 2)
+    omega = np.stack([w_hat[:, 2, 1], w_hat[:, 0, 2], w_hat[:, 1, 0]], axis=1)
+    omegad = np.gradient(omega, dt, axis=0)
+    R, omega, omegad, f_p = R[1:-1], omega[1:-1], omegad[1:-1], s.f_p[1:-1]
+    f_b = scene.mass * (rdd + np.array([0.0, 0.0, scene.g]))
+    inertia = R @ scene.inertia @ np.swapaxes(R, 1, 2)  # about B, in F_0
+    t_b = np.einsum("nij,nj->ni", inertia, omegad) + np.cross(omega, np.einsum("nij,nj->ni", inertia, omega))
+    axes = R @ scene.R_bl  # F_l in F_0: x_l, y_l in the palm plane, z_l the left palm's normal
+    n_l = axes[:, :, 2]
+    out = []
+    for sign, z in ((1.0, -0.5), (-1.0, 0.5)):  # left palm at z_l = −w/2, right at +w/2 in F_l
+        f = f_b / 2 + sign * f_p[:, None] * n_l
+        r_c = np.einsum("nij,j->ni", axes, [scene.e_x, scene.e_y, z * scene.width])  # contact centre − B
+        t = t_b / 2 - np.cross(r_c, f)
+        local = np.einsum("nji,nj->ni", axes, f)
+        f_t, f_n, t_n = np.hypot(local[:, 0], local[:, 1]), sign * local[:, 2], np.einsum("ni,ni->n", n_l, t)
+        mu, mu_t = scene.mu_star, 2 / 3 * scene.mu_star * scene.contact_radius
+        if model == "paper":
+            load = np.maximum(f_t / mu, np.abs(t_n) / mu_t)
+        else:
+            load = np.hypot(f_t / mu, t_n / mu_t)
+        out.append(np.where(f_n > 0, load / f_n, np.inf))
+    return np.stack(out, axis=1)
+
+
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_friction_holds_by_an_independent_newton_euler(plans, scene, mode):
+    """The plan keeps both palms from slipping, and uses the cone, by a model not shared with the planner."""
+    ratio = independent_friction(plans[mode], scene, "limit_surface")
+    assert ratio.max() <= 1.012
+    assert ratio.max() > 0.95, "a time-optimal plan should use the friction cone"
+
+
+def test_stored_forces_match_the_independent_newton_euler(plans, scene):
+    """The plan's contact forces are what Newton-Euler gives for its motion (so reports read true forces)."""
     plan = plans["variable"]
     s = plan.samples
-    path = motion_path(MOTION)
-    forces = grasp.contact_forces(scene, path.motion(s.s, s.sd, s.sdd, s.sddd), s.f_p)
-    np.testing.assert_allclose(forces.f_left, s.f_left, atol=1e-9)
-    ratio = grasp.friction_ratio(forces, scene, "limit_surface")
-    assert ratio.max() <= 1.01
-    assert ratio.max() > 0.9, "a time-optimal plan should use the friction cone"
+    mu, mu_t = scene.mu_star, 2 / 3 * scene.mu_star * scene.contact_radius
+    stored = np.hypot(np.hypot(s.f_left[:, 0], s.f_left[:, 1]) / mu, s.t_left_N / mu_t) / s.f_left[:, 2]
+    np.testing.assert_allclose(independent_friction(plan, scene, "limit_surface")[:, 0], stored[1:-1], atol=5e-3)
+
+
+@pytest.mark.parametrize("direction", [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0)], ids=["vertical", "horizontal"])
+def test_straight_translation_squeezes_with_the_closed_form_demand(scene, direction):
+    """A straight translation in the palm plane at θ = 0 has a closed-form friction demand.
+
+    Each palm carries f_b/2 = m(r̈ + g·ẑ)/2 in its plane, the torsion −z_l·(r_c × f_b/2) of the COM
+    offset r_c, and f_N = f_p; the limit surface then needs f_p ≥ √((|f_b|/2μ*)² + (t_N/μ_t*)²). With
+    k1 > 0 the optimal constant squeeze is the largest demand along the motion (to the 1 % between
+    check points that the planner tolerates).
+    """
+    z_l = scene.R_bl[:, 2]  # the palm normal in F_0 at θ = 0
+    assert abs(np.dot(z_l, direction)) < 1e-12, "the motion must lie in the palm plane"
+    start = np.array([0.6, 0.0, 0.45])
+    points = [start + 0.25 * k / 4 * np.array(direction) for k in range(5)]
+    path = Path(points, np.zeros((5, 3)), degree=4, name="line")
+    plan = plan_grasp(scene, path, "constant", FAST)
+    s = plan.samples
+    assert np.abs(s.theta).max() == 0.0
+    rdd = (s.r[2:] - 2 * s.r[1:-1] + s.r[:-2]) / plan.dt**2
+    half = scene.mass * (rdd + np.array([0.0, 0.0, scene.g])) / 2
+    r_c = scene.R_bl @ np.array([scene.e_x, scene.e_y, -scene.width / 2])
+    torsion = -np.cross(r_c, half) @ z_l
+    mu_t = 2 / 3 * scene.mu_star * scene.contact_radius
+    need = np.hypot(np.linalg.norm(half, axis=1) / scene.mu_star, torsion / mu_t)
+    f_p = s.f_p[0]
+    assert need[0] == pytest.approx(grasp.static_fp_min(scene), rel=1e-3), "at rest: the static minimum"
+    assert np.linalg.norm(rdd, axis=1).max() > 0.3 and need.max() > need[0], "the acceleration adds to the demand"
+    assert f_p <= need.max() * (1 + 1e-3)
+    assert need.max() <= f_p * 1.012
+
+
+def test_a_heavier_box_needs_a_higher_squeeze(scene, plans):
+    """Metamorphic: 25 % more mass needs a higher squeeze, at least its own (25 % higher) static minimum."""
+    heavy = scene.with_overrides(mass=1.25 * scene.mass)
+    plan = plan_grasp(heavy, motion_path(MOTION), "constant", FAST)
+    light = plans["constant"].samples.f_p[0]
+    assert plan.samples.f_p[0] > 1.05 * light
+    assert plan.samples.f_p[0] >= grasp.static_fp_min(heavy) > grasp.static_fp_min(scene)
 
 
 def test_joint_trajectory_is_consistent_with_kinematics(plans, scene):
@@ -79,7 +175,8 @@ def test_freeing_switching_times_lowers_the_objective_and_stays_verified(scene, 
     """The refinement contains the uniform grid, so it can only improve; it is re-checked too."""
     refined = plan_grasp(scene, motion_path(MOTION), "constant", PlanOptions(intervals=N_SMALL))
     assert refined.objective < plans["constant"].objective - 1e-6
-    assert max(refined.extras["recheck"].values()) <= 1.01
+    # stretched intervals are where violations between the check points would appear
+    assert independent_friction(refined, scene, "limit_surface").max() <= 1.012
 
 
 def test_constant_mode_keeps_f_p_constant(plans):
@@ -108,14 +205,19 @@ def test_fp_max_just_above_static_minimum_still_solves_and_uses_it(scene):
     tight = scene.with_overrides(fp_max=fp_static * 1.05)
     plan = plan_grasp(tight, motion_path("3d1"), "constant", FAST)
     assert plan.samples.f_p.max() == pytest.approx(tight.fp_max, rel=2e-3)
-    assert max(plan.extras["recheck"].values()) <= 1.01
+    assert independent_friction(plan, tight, "limit_surface").max() <= 1.012
 
 
 def test_tighter_joint_limits_give_a_longer_motion(scene, plans):
     slow = scene.with_overrides(qd_max=scene.qd_max * 0.6)
     plan = plan_grasp(slow, motion_path(MOTION), "constant", FAST)
     assert plan.t_e > plans["constant"].t_e * 1.05
-    assert plan.extras["recheck"]["left joint speed"] <= 1.01
+    # joint speeds by differences of the sampled q(t), not from the planner's q'(s)·ṡ
+    s = plan.samples
+    qd = np.abs(np.diff(np.hstack([s.q_left, s.q_right]), axis=0)) / np.diff(s.t)[:, None]
+    use = qd / np.tile(slow.qd_max, 2)
+    assert use.max() <= 1.012
+    assert use.max() > 0.97, "with 60 % joint limits the fastest motion is joint-limited somewhere"
 
 
 def test_fp_max_below_static_minimum_is_a_physics_error(scene):
@@ -175,20 +277,19 @@ def test_symbolic_dh_kinematics_of_the_plain_formulation_matches_pinocchio(scene
             np.testing.assert_allclose(Js, arm.jacobian(qi), atol=1e-10)
 
 
-def _small_ocp(scene, mode: str, **setup_changes):
-    """A small ReducedOcp of MOTION and its warm start (the planner's own pipeline)."""
+def _small_ocp(scene, mode: str):
+    """A small problem of MOTION and its warm start (the planner's own pipeline)."""
     prob = prepare(scene, motion_path(MOTION), mode, PlanOptions(intervals=8))
-    setup = dataclasses.replace(prob.setup, **setup_changes)
-    bound = convex_bound(prob.coeffs, prob.cones, setup)
-    guess = warm_start(bound, prob.coeffs, prob.cones, setup, WARM_SLOWDOWN)
-    return prob, setup, guess
+    bound = convex_bound(prob.coeffs, prob.constraints)
+    guess = warm_start(bound, prob.coeffs, prob.constraints, prob.setup, WARM_SLOWDOWN)
+    return prob, guess
 
 
 @pytest.mark.parametrize("mode", ["constant", "variable"])
 def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
     """The assembled per-interval Hessian equals central differences of CasADi's own ∇L."""
-    prob, setup, guess = _small_ocp(scene, mode)
-    ocp = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    prob, guess = _small_ocp(scene, mode)
+    ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
     rng = np.random.default_rng(1)
     w0 = ocp.pack(guess) + 1e-3 * rng.standard_normal(ocp.pack(guess).size)
     lam = rng.standard_normal(ocp._lbg.size)
@@ -206,8 +307,8 @@ def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
 @pytest.mark.parametrize("mode", ["constant", "variable"])
 def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode):
     """The assembled (g, ∂g/∂w) equals CasADi's automatic Jacobian of the same constraint function."""
-    prob, setup, guess = _small_ocp(scene, mode)
-    ocp = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    prob, guess = _small_ocp(scene, mode)
+    ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
     w0 = ocp.pack(guess) + 1e-3 * np.random.default_rng(2).standard_normal(ocp.pack(guess).size)
     g_fun = ocp._solver.get_function("nlp_g")
     w = ca.MX.sym("w", w0.size)
@@ -219,16 +320,16 @@ def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode):
 
 def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     """Screened rows change nothing at the optimum; rows the optimum needs are found and added."""
-    prob, setup, guess = _small_ocp(scene, "constant", qd_max=0.5 * scene.qd_max)  # joint-limited
-    full = ReducedOcp(prob.coeffs, prob.cones, setup)
-    screened = ReducedOcp(prob.coeffs, prob.cones, setup, s_nodes=guess.x[:, 0])
+    prob, guess = _small_ocp(scene.with_overrides(qd_max=0.5 * scene.qd_max), "constant")  # joint-limited
+    full = ReducedOcp(prob.coeffs, prob.constraints, prob.setup)
+    screened = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
     assert screened.joints.sum() < 0.6 * full.joints.sum()
     a, b = full.solve(guess), screened.solve(guess)
     assert a.success and b.success
     assert b.objective == pytest.approx(a.objective, rel=1e-6)
     assert screened.missing_joints(b) is None
     # with no joint rows at all the optimum runs over the limits, and the check says where
-    bare = ReducedOcp(prob.coeffs, prob.cones, setup, joints=np.zeros_like(full.joints))
+    bare = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, joints=np.zeros_like(full.joints))
     grown = bare.missing_joints(bare.solve(guess))
     assert grown is not None and grown.any()
     fixed = solve_ocp(bare, guess, 0, lambda _msg: None)[-1]

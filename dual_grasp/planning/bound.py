@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from dual_grasp.planning.constraints import FrictionCone, PathCoefficients, required_fp
+from dual_grasp.planning.constraints import PathCoefficients, PathConstraints, SqueezeBounds, affine_channels
 from dual_grasp.planning.ocp import OcpGuess, OcpSetup
 
 
@@ -49,8 +49,8 @@ class ConvexBound:
         return float(self.t[-1])
 
 
-def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup) -> ConvexBound:
-    """Solve the jerk-free minimum-time problem (k1 = k2 = 0, variable f_p)."""
+def convex_bound(coeffs: PathCoefficients, constraints: PathConstraints) -> ConvexBound:
+    """Solve the jerk-free minimum-time problem (k1 = k2 = 0, variable f_p) on the coefficient grid."""
     t0 = time.perf_counter()
     s = coeffs.s
     m = s.size
@@ -60,30 +60,27 @@ def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: Ocp
     a = ca.SX.sym("a", m - 1)
     fp = ca.SX.sym("fp", m)
     a_node = ca.vertcat(a, a[-1])  # the last node sees the last segment's deceleration
-    qd_max = np.tile(setup.qd_max, 2)
     g, lbg, ubg = [b[1:] - b[:-1] - 2 * ds * a], [np.zeros(m - 1)], [np.zeros(m - 1)]
     g.append(c**2 - b)
     lbg.append(np.full(m, -np.inf))
     ubg.append(np.zeros(m))
-    ch = [coeffs.fb[:, i] * b + coeffs.fa[:, i] * a_node + coeffs.fc[:, i] + coeffs.ff[:, i] * fp for i in range(8)]
-    scale = setup.fp_max
-    for cone in cones:
-        g += [(cone.tangential_sq(ch) - cone.push(ch) ** 2) / scale**2, cone.push(ch) / scale]
-        lbg += [np.full(m, -np.inf), np.zeros(m)]
-        ubg += [np.zeros(m), np.full(m, np.inf)]
+    ch = affine_channels(coeffs.fb.T, coeffs.fa.T, coeffs.fc.T, coeffs.ff.T, b, a_node, fp)
+    friction = constraints.friction.grid_rows(ch, m)
+    g += friction.expr
+    lbg.append(friction.lo)
+    ubg.append(friction.hi)
     t_seg = 2 * ds / (c[:-1] + c[1:] + 1e-9)
     nlp = {"x": ca.vertcat(b, c, a, fp), "f": ca.sum1(t_seg), "g": ca.vertcat(*g)}
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9, "ipopt.max_iter": 500}
     solver = ca.nlpsol("bound", "ipopt", nlp, opts)
-    lbx = np.r_[np.zeros(m), np.zeros(m), np.full(m - 1, -np.inf), np.full(m, setup.fp_min)]
-    # Joint speeds q'(s)²·b ≤ q̇_max² are bounds on b alone: the tightest joint at each grid point.
-    with np.errstate(divide="ignore"):
-        b_max = np.min((qd_max / np.abs(coeffs.dq)) ** 2, axis=1)
-    ubx = np.r_[b_max, np.full(m, np.inf), np.full(m - 1, np.inf), np.full(m, setup.fp_max)]
+    sq = constraints.squeeze
+    lbx = np.r_[np.zeros(m), np.zeros(m), np.full(m - 1, -np.inf), np.full(m, sq.fp_min)]
+    # The joint speeds bound b alone; the squeeze bounds are bounds on f_p.
+    ubx = np.r_[constraints.joint_speed.b_max(), np.full(m, np.inf), np.full(m - 1, np.inf), np.full(m, sq.fp_max)]
     for k in (0, m - 1):  # rest at both ends
         ubx[k] = 0.0
         ubx[m + k] = 0.0
-    x0 = np.r_[np.full(m, 0.01), np.full(m, 0.1), np.zeros(m - 1), np.full(m, setup.fp_max)]
+    x0 = np.r_[np.full(m, 0.01), np.full(m, 0.1), np.zeros(m - 1), np.full(m, sq.fp_max)]
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
     w = np.asarray(sol["x"]).ravel()
     bb, cc, aa, ff = w[:m], w[m : 2 * m], w[2 * m : 3 * m - 1], w[3 * m - 1 :]
@@ -96,14 +93,14 @@ def convex_bound(coeffs: PathCoefficients, cones: list[FrictionCone], setup: Ocp
 
 
 def warm_start(
-    bound: ConvexBound, coeffs: PathCoefficients, cones: list[FrictionCone], setup: OcpSetup, slowdown: float
+    bound: ConvexBound, coeffs: PathCoefficients, constraints: PathConstraints, setup: OcpSetup, slowdown: float
 ) -> OcpGuess:
     """OCP guess from the bound, slowed down by ``slowdown`` ≥ 1 so the jerk limit can be met.
 
     Time-scaling t → slowdown·t keeps the path and divides ṡ by the factor, s̈ by its square;
     the squeeze is the least that the slowed motion needs (its maximum for constant mode).
     """
-    n = setup.intervals
+    n, sq, u_max = setup.intervals, constraints.squeeze, constraints.jerk.u_max
     t_e = slowdown * bound.t_lb
     tk = np.linspace(0.0, t_e, n + 1) / slowdown
     s = np.interp(tk, bound.t, bound.s)
@@ -112,29 +109,26 @@ def warm_start(
     sdd = np.interp(s, bound.s, a_grid) / slowdown**2
     # With k1 = 0 the bound's f_p is anywhere in its feasible range; start instead from the
     # least squeeze the slowed motion law needs, which is what the k1 term drives towards.
-    fp_need = required_fp(coeffs, cones, np.sqrt(bound.b) / slowdown, a_grid / slowdown**2)
-    fp_need = np.clip(fp_need, setup.fp_min, setup.fp_max)
+    fp_need = constraints.friction.required_fp(coeffs, np.sqrt(bound.b) / slowdown, a_grid / slowdown**2)
+    fp_need = np.clip(fp_need, sq.fp_min, sq.fp_max)
     fp = np.interp(s, bound.s, fp_need)
     h = t_e / n
-    u_s = np.clip(np.diff(sdd) / h, -setup.u_max[0], setup.u_max[0])
-    if setup.m == 1:
-        x = np.column_stack([s, sd, sdd])
-        u = u_s[:, None]
-    else:
-        fpd = np.gradient(fp, h)
-        fpdd = np.gradient(fpd, h)
-        u_f = np.clip(np.diff(fpdd) / h, -setup.u_max[1], setup.u_max[1])
-        x = np.column_stack([s, fp, sd, fpd, sdd, fpdd])
-        u = np.column_stack([u_s, u_f])
-    return OcpGuess(t_e=t_e, x=x, u=u, f_p=float(np.max(fp_need)))
+    u_s = np.clip(np.diff(sdd) / h, -u_max[0], u_max[0])
+    fpd = np.gradient(fp, h)
+    fpdd = np.gradient(fpd, h)
+    u_f = np.clip(np.diff(fpdd) / h, -u_max[1], u_max[1])
+    mode = setup.fp
+    return OcpGuess(t_e=t_e, x=mode.states((s, sd, sdd), (fp, fpd, fpdd)), u=mode.controls(u_s, u_f),
+                    f_p=float(np.max(fp_need)))  # fmt: skip
 
 
-def cold_start(setup: OcpSetup, t_e: float = 5.0) -> OcpGuess:
+def cold_start(setup: OcpSetup, squeeze: SqueezeBounds, t_e: float = 5.0) -> OcpGuess:
     """The plain initial guess: s linear in t, mid-range squeeze, zero jerk."""
     n = setup.intervals
     s = np.linspace(0.0, 1.0, n + 1)
     sd = np.full(n + 1, 1.0 / t_e)
     zero = np.zeros(n + 1)
-    fp = np.full(n + 1, 0.5 * (setup.fp_min + setup.fp_max))
-    x = np.column_stack([s, sd, zero]) if setup.m == 1 else np.column_stack([s, fp, sd, zero, zero, zero])
-    return OcpGuess(t_e=t_e, x=x, u=np.zeros((n, setup.m)), f_p=float(fp[0]))
+    fp = np.full(n + 1, 0.5 * (squeeze.fp_min + squeeze.fp_max))
+    mode = setup.fp
+    return OcpGuess(t_e=t_e, x=mode.states((s, sd, zero), (fp, zero, zero)), u=np.zeros((n, mode.m)),
+                    f_p=float(fp[0]))  # fmt: skip

@@ -1,12 +1,17 @@
-"""Path constraints of the OCP (eqs 24-25, 29e-g), each defined once.
+"""Path constraints of the OCP (eqs 24-25, 29e-h), one object per constraint.
 
 Along a fixed path every contact quantity of eq 23 and eq 25 is affine in (ṡ², s̈, 1, f_p)
 with coefficients that depend on s only (the structure TOPP exploits): r̈ = r''ṡ² + r's̈,
 ω = Aθ'ṡ, ω̇ = (Aθ'' + Ȧ'θ')ṡ² + Aθ's̈ and the torque ω×Θω is quadratic in ṡ. Likewise the
-joint speeds are q̇ = q'(s)·ṡ with q'(s) = J(q(s))⁻¹ξ'(s) (eq 30b-c). So we evaluate the
-math core once on an s-grid at the basis points and keep the coefficient arrays; the OCP
-(through a B-spline interpolant), the convex lower bound (at the grid points) and the
-fine-grid re-check all read the same constraint objects below.
+joint speeds are q̇ = q'(s)·ṡ with q'(s) = J(q(s))⁻¹ξ'(s) (eq 30b-c). So the math core is
+evaluated once on an s-grid at the basis points (:class:`PathCoefficients`), and each
+constraint object turns those parameters into what a consumer needs, as in TOPP-RA's
+constraint module: the OCP's rows at one check point (CasADi), the convex bound's rows or
+variable bounds on the grid, and the worst ratio on the plan's fine sample grid. The solvers
+only consume them.
+
+The fine-grid ratios are evaluated from the plan's samples, which the planner computes with the
+math core on the sampled motion, not from the coefficient table.
 """
 
 from __future__ import annotations
@@ -21,12 +26,43 @@ from dual_grasp.model import grasp, kinematics
 from dual_grasp.model.friction import friction_model
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path
+from dual_grasp.model.plan import PlanSamples
 from dual_grasp.model.scene import Scene
 
 SIDES = ("left", "right")
 # Force channels per sample: the contact forces projected on F_l and the contact torsions.
 CHANNELS = ("left_Tx", "left_Ty", "left_N", "left_tN", "right_Tx", "right_Ty", "right_N", "right_tN")
 _SIGN = {"left": 1.0, "right": -1.0}  # sign of f_N that pushes on the box (eqs 12a-b)
+
+
+def affine_channel(fb: Any, fa: Any, fc: Any, ff: Any, b: Any, a: Any, f_p: Any) -> Any:
+    """One force channel fb·ṡ² + fa·s̈ + fc + ff·f_p (eqs 23, 25 along the path): the one place it is written.
+
+    Parameters
+    ----------
+    fb, fa, fc, ff : the channel's coefficients (N or N m per unit of ṡ², s̈, 1, f_p): scalars,
+        (M,) columns or CasADi expressions.
+    b : ṡ² (s⁻²), a : s̈ (s⁻²), f_p : squeeze (N), of matching kind.
+    """
+    return fb * b + fa * a + fc + ff * f_p
+
+
+def affine_channels(fb: Sequence[Any], fa: Sequence[Any], fc: Sequence[Any], ff: Sequence[Any],
+                    b: Any, a: Any, f_p: Any) -> list[Any]:  # fmt: skip
+    """The 8 force channels in CHANNELS order (:func:`affine_channel` with 8 coefficients each)."""
+    return [affine_channel(fb[i], fa[i], fc[i], ff[i], b, a, f_p) for i in range(len(CHANNELS))]
+
+
+def point_channels(c: Any, sd: Any, sdd: Any, f_p: Any) -> list[Any]:
+    """The 8 channels at one point (CasADi) from its table row ``c`` (44) and ṡ, s̈, f_p.
+
+    ṡ² is formed per channel rather than shared: the exact derivatives then round exactly as the
+    OCP's have always rounded, so a solve takes the same path (a shared node sums the adjoints
+    first, which moves the Hessian by ~1e-14 and can tip a joint-limited solve to another local
+    optimum).
+    """
+    (fb, fa, fc, ff), _ = split_table(c)
+    return [affine_channel(fb[i], fa[i], fc[i], ff[i], sd**2, sdd, f_p) for i in range(len(CHANNELS))]
 
 
 def force_channels(forces: grasp.ContactForces) -> np.ndarray:
@@ -37,13 +73,55 @@ def force_channels(forces: grasp.ContactForces) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class Rows:
+    """Constraint rows lo ≤ expr ≤ hi: a list of CasADi expressions and their (len,) bounds."""
+
+    expr: list[Any]
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+@dataclass(frozen=True)
+class PathCoefficients:
+    """Constraint parameters on an s-grid (M points).
+
+    channels(s, ṡ, s̈, f_p) = fb·ṡ² + fa·s̈ + fc + ff·f_p, and q̇ = dq·ṡ.
+
+    Attributes
+    ----------
+    s : (M,) grid in [0, 1].
+    fb, fa, fc, ff : (M, 8) force-channel coefficients (N, N m).
+    q : (M, 12) joint path [left, right] from the analytic IK branch of the home posture (rad).
+    dq : (M, 12) q'(s) (rad per unit s).
+    """
+
+    s: np.ndarray
+    fb: np.ndarray
+    fa: np.ndarray
+    fc: np.ndarray
+    ff: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+
+    def channels(self, sd: np.ndarray, sdd: np.ndarray, f_p: np.ndarray) -> np.ndarray:
+        """(M, 8) channel values at the grid points for given (M,) ṡ, s̈, f_p."""
+        return np.column_stack(affine_channels(self.fb.T, self.fa.T, self.fc.T, self.ff.T, sd**2, sdd, f_p))
+
+    def table(self) -> np.ndarray:
+        """(M, 44) [fb, fa, fc, ff, dq] stacked, the interpolant's data (see :func:`split_table`)."""
+        return np.hstack([self.fb, self.fa, self.fc, self.ff, self.dq])
+
+
+def split_table(c: Any) -> tuple[Any, Any]:
+    """A row of :meth:`PathCoefficients.table` (44,) → ((fb, fa, fc, ff) of 8 each, dq (12,))."""
+    return (c[0:8], c[8:16], c[16:24], c[24:32]), c[32:44]
+
+
+@dataclass(frozen=True)
 class FrictionCone:
     """One no-slip cone of one palm, in the channels: ‖(w_i·c_i)_i‖ ≤ σ·f_N.
 
-    The weights come from the math core's friction-model registry
-    (:data:`dual_grasp.model.friction.FRICTION_MODELS`), so the OCP, the bound and the re-check
-    share its definition. σ = +1 (left), −1 (right) makes σ·f_N > 0 mean "the palm pushes".
-    The OCP writes it as Σ(w_i c_i)² − (σ f_N)² ≤ 0 with σ f_N ≥ 0; the bound as a cone.
+    σ = +1 (left), −1 (right) makes σ·f_N > 0 mean "the palm pushes".
     """
 
     name: str
@@ -83,34 +161,177 @@ def friction_cones(scene: Scene, model: str) -> list[FrictionCone]:
 
 
 @dataclass(frozen=True)
-class PathCoefficients:
-    """Constraint coefficients on an s-grid (M points).
+class Friction:
+    """No slip at both palms (29g): every cone of the friction model, and a pushing f_N (eqs 12a-b).
 
-    channels(s, ṡ, s̈, f_p) = fb·ṡ² + fa·s̈ + fc + ff·f_p, and q̇ = dq·ṡ.
+    The weights come from the math core's friction-model registry
+    (:data:`dual_grasp.model.friction.FRICTION_MODELS`). Each cone is written as the smooth row
+    (Σ(w_i c_i)² − (σ f_N)²)/scale² ≤ 0 with the push row σ f_N/scale ≥ 0; ``scale`` (N) keeps the
+    rows of order one.
+    """
+
+    cones: tuple[FrictionCone, ...]
+    scene: Scene
+    model: str
+    scale: float
+
+    def _pairs(self, ch: Sequence[Any]) -> list[tuple[Any, Any]]:
+        """(cone row, push row) of every cone for the 8 channel values ``ch``."""
+        return [((c.tangential_sq(ch) - c.push(ch) ** 2) / self.scale**2, c.push(ch) / self.scale) for c in self.cones]
+
+    def ocp_rows(self, ch: Sequence[Any]) -> Rows:
+        """Rows at one check point: all cone rows, then all push rows."""
+        pairs, nc = self._pairs(ch), len(self.cones)
+        return Rows([p[0] for p in pairs] + [p[1] for p in pairs], np.r_[np.full(nc, -np.inf), np.zeros(nc)],
+                    np.r_[np.zeros(nc), np.full(nc, np.inf)])  # fmt: skip
+
+    def grid_rows(self, ch: Sequence[Any], m: int) -> Rows:
+        """Rows on a grid of ``m`` points (each channel an (m,) expression): cone then push, cone by cone."""
+        expr, lo, hi = [], [], []
+        for cone, push in self._pairs(ch):
+            expr += [cone, push]
+            lo += [np.full(m, -np.inf), np.zeros(m)]
+            hi += [np.zeros(m), np.full(m, np.inf)]
+        return Rows(expr, np.concatenate(lo), np.concatenate(hi))
+
+    def required_fp(self, coeffs: PathCoefficients, sd: np.ndarray, sdd: np.ndarray) -> np.ndarray:
+        """(M,) smallest f_p meeting every cone at the grid points for a given motion law.
+
+        Only f_N depends on f_p, and affinely, so each cone ‖w∘c‖ ≤ σ f_N gives the closed form
+        f_p ≥ (‖w∘c‖ − σ·f_N(f_p = 0)) / (σ·∂f_N/∂f_p).
+
+        Parameters
+        ----------
+        sd, sdd : (M,) ṡ and s̈ at the grid points.
+        """
+        ch0 = coeffs.channels(sd, sdd, np.zeros_like(sd))
+        cols = [ch0[:, i] for i in range(ch0.shape[1])]
+        dfdp = [coeffs.ff[:, i] for i in range(coeffs.ff.shape[1])]
+        need = [(np.sqrt(c.tangential_sq(cols)) - c.push(cols)) / c.push(dfdp) for c in self.cones]
+        return np.max(need, axis=0)
+
+    def recheck(self, samples: PlanSamples) -> dict[str, float]:
+        """Worst friction utilisation per palm on the samples (≤ 1 satisfied)."""
+        forces = grasp.ContactForces(
+            f_left=samples.f_left, f_right=samples.f_right, t_left_N=samples.t_left_N, t_right_N=samples.t_right_N
+        )
+        ratio = grasp.friction_ratio(forces, self.scene, self.model)
+        return {f"{side} friction": float(np.max(ratio[:, j])) for j, side in enumerate(SIDES)}
+
+
+@dataclass(frozen=True)
+class JointSpeed:
+    """Joint-speed limits (29e) |q_j'(s)|·ṡ ≤ q̇_max,j of both robots, with q̇ = q'(s)·ṡ (eq 30b-c).
 
     Attributes
     ----------
-    s : (M,) grid in [0, 1].
-    fb, fa, fc, ff : (M, 8) force-channel coefficients (N, N m).
-    q : (M, 12) joint path [left, right] from the analytic IK branch of the home posture (rad).
-    dq : (M, 12) q'(s) (rad per unit s).
+    dq : (M, 12) q'(s) on the coefficient grid (rad per unit s).
+    qd_max : (12,) limits [left, right] (rad/s).
     """
 
-    s: np.ndarray
-    fb: np.ndarray
-    fa: np.ndarray
-    fc: np.ndarray
-    ff: np.ndarray
-    q: np.ndarray
     dq: np.ndarray
+    qd_max: np.ndarray
 
-    def channels(self, sd: np.ndarray, sdd: np.ndarray, f_p: np.ndarray) -> np.ndarray:
-        """(M, 8) channel values at the grid points for given (M,) ṡ, s̈, f_p."""
-        return self.fb * (sd**2)[:, None] + self.fa * sdd[:, None] + self.fc + self.ff * f_p[:, None]
+    def ocp_rows(self, dq: Sequence[Any], sd: Any) -> Rows:
+        """The 12 rows q_j'·ṡ/q̇_max,j ∈ [−1, 1] at one check point, for its q'(s) ``dq`` (12)."""
+        n = self.qd_max.size
+        return Rows([dq[i] * sd / self.qd_max[i] for i in range(n)], -np.ones(n), np.ones(n))
 
-    def table(self) -> np.ndarray:
-        """(M, 44) [fb, fa, fc, ff, dq] stacked, the interpolant's data."""
-        return np.hstack([self.fb, self.fa, self.fc, self.ff, self.dq])
+    def b_max(self) -> np.ndarray:
+        """(M,) largest ṡ² at each grid point: q'(s)²·ṡ² ≤ q̇_max² bounds ṡ² alone, by the tightest joint."""
+        with np.errstate(divide="ignore"):
+            return np.min((self.qd_max / np.abs(self.dq)) ** 2, axis=1)
+
+    def near_binding(self, margin: float) -> np.ndarray:
+        """(M, 12) joints whose ṡ cap q̇_max/|q'(s)| is within ``margin`` (≥ 1) of the tightest one's."""
+        ratio = np.abs(self.dq) / self.qd_max  # q̇/q̇_max per unit ṡ
+        return ratio * margin >= ratio.max(axis=1, keepdims=True)
+
+    def recheck(self, samples: PlanSamples) -> dict[str, float]:
+        """Worst |q̇|/q̇_max per robot on the samples."""
+        lim = {"left": self.qd_max[:6], "right": self.qd_max[6:]}
+        return {f"{side} joint speed": float(np.max(np.abs(getattr(samples, f"qd_{side}")) / lim[side]))
+                for side in SIDES}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SqueezeBounds:
+    """Squeeze bounds (29f) f_p,min ≤ f_p ≤ f_p,max (N)."""
+
+    fp_min: float
+    fp_max: float
+
+    def ocp_rows(self, f_p: Any) -> Rows:
+        """The row f_p ∈ [f_p,min, f_p,max] at one check point."""
+        return Rows([f_p], np.array([self.fp_min]), np.array([self.fp_max]))
+
+    def recheck(self, samples: PlanSamples) -> dict[str, float]:
+        """max f_p / f_p,max and f_p,min / min f_p on the samples."""
+        f_p = samples.f_p
+        return {"f_p max": float(np.max(f_p) / self.fp_max), "f_p min": float(self.fp_min / np.min(f_p))}
+
+
+@dataclass(frozen=True)
+class JerkBounds:
+    """Jerk bounds (29h) |s⃛| ≤ u_max[0] (s⁻³), |f⃛_p| ≤ u_max[1] (N s⁻³): bounds on the controls.
+
+    The convex bound drops them (that is what makes it a lower bound).
+    """
+
+    u_max: np.ndarray
+
+    def limits(self, m: int, n: int) -> np.ndarray:
+        """(m, N) bound on |u| of the first ``m`` jerk channels over N intervals."""
+        return self.u_max[:m][:, None] * np.ones((m, n))
+
+    def recheck(self, u: np.ndarray) -> dict[str, float]:
+        """Worst |u|/u_max of both channels, for the jerks ``u`` (n, 2) active at the samples."""
+        return {"s jerk": float(np.max(np.abs(u[:, 0])) / self.u_max[0]),
+                "f_p jerk": float(np.max(np.abs(u[:, 1])) / self.u_max[1])}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PathConstraints:
+    """All constraints of eq 29 on one path: friction, joint speed, squeeze and jerk bounds."""
+
+    friction: Friction
+    joint_speed: JointSpeed
+    squeeze: SqueezeBounds
+    jerk: JerkBounds
+
+    def point_rows(self, c: Any, sd: Any, sdd: Any, f_p: Any) -> Rows:
+        """Rows at one check point (friction, joint speed, squeeze) for its table row ``c`` (44)."""
+        dq = split_table(c)[1]
+        parts = [self.friction.ocp_rows(point_channels(c, sd, sdd, f_p)), self.joint_speed.ocp_rows(dq, sd),
+                 self.squeeze.ocp_rows(f_p)]  # fmt: skip
+        return Rows([e for p in parts for e in p.expr], np.concatenate([p.lo for p in parts]),
+                    np.concatenate([p.hi for p in parts]))  # fmt: skip
+
+    def joint_rows(self) -> slice:
+        """Where the joint-speed rows sit in :meth:`point_rows`."""
+        start = 2 * len(self.friction.cones)
+        return slice(start, start + self.joint_speed.qd_max.size)
+
+    def recheck(self, samples: PlanSamples, u: np.ndarray) -> dict[str, float]:
+        """Worst ratio of every constraint on the sample grid (≤ 1 satisfied), named for reports.
+
+        Parameters
+        ----------
+        u : (n, 2) jerks [s⃛, f⃛_p] active at each sample.
+        """
+        return {**self.friction.recheck(samples), **self.joint_speed.recheck(samples),
+                **self.squeeze.recheck(samples), **self.jerk.recheck(u)}  # fmt: skip
+
+
+def path_constraints(scene: Scene, model: str, coeffs: PathCoefficients) -> PathConstraints:
+    """The constraints of eq 29 for a scene, a friction model and the path's coefficient table."""
+    cones = tuple(friction_cones(scene, model))
+    return PathConstraints(
+        friction=Friction(cones, scene, model, scale=scene.fp_max),
+        joint_speed=JointSpeed(coeffs.dq, np.tile(scene.qd_max, 2)),
+        squeeze=SqueezeBounds(scene.fp_min, scene.fp_max),
+        jerk=JerkBounds(np.asarray(scene.u_max, dtype=float)),
+    )
 
 
 def arms(scene: Scene) -> dict[str, kinematics.Arm]:
@@ -156,20 +377,3 @@ def path_coefficients(scene: Scene, path: Path, s: np.ndarray) -> PathCoefficien
         q=q,
         dq=dq,
     )
-
-
-def required_fp(coeffs: PathCoefficients, cones: list[FrictionCone], sd: np.ndarray, sdd: np.ndarray) -> np.ndarray:
-    """(M,) smallest f_p meeting every cone at the grid points for a given motion law.
-
-    Only f_N depends on f_p, and affinely, so each cone ‖w∘c‖ ≤ σ f_N gives the closed form
-    f_p ≥ (‖w∘c‖ − σ·f_N(f_p = 0)) / (σ·∂f_N/∂f_p).
-
-    Parameters
-    ----------
-    sd, sdd : (M,) ṡ and s̈ at the grid points.
-    """
-    ch0 = coeffs.channels(sd, sdd, np.zeros_like(sd))
-    cols = [ch0[:, i] for i in range(ch0.shape[1])]
-    dfdp = [coeffs.ff[:, i] for i in range(coeffs.ff.shape[1])]
-    need = [(np.sqrt(c.tangential_sq(cols)) - c.push(cols)) / c.push(dfdp) for c in cones]
-    return np.max(need, axis=0)

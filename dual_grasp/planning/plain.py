@@ -1,8 +1,10 @@
-"""The plain formulation of eq 29, as the paper writes it: the reference our solver must beat.
+"""The paper's reference formulation of eq 29: plain multiple shooting, as the paper writes it.
 
-State x ∈ R^18 = [σ, σ̇, σ̈, q_l, q_r] (eq 28; R^15 plus one f_p for constant mode), RK4 on
-eq 30 with q̇_j = J_j(q_j)⁻¹ ξ_j(s, ṡ) through a symbolic 6×6 solve, constraints at the
-nodes only, cold start. The benchmark solves it at twice our resolution and compares
+This is the reference the fast planner (:mod:`dual_grasp.planning.ocp`) is compared against;
+the planner itself never uses it. State x ∈ R^18 = [σ, σ̇, σ̈, q_l, q_r] (eq 28; R^15 plus one
+f_p for constant mode), RK4 on eq 30 with q̇_j = J_j(q_j)⁻¹ ξ_j(s, ṡ) through a symbolic 6×6
+solve, a fixed uniform grid, constraints at the nodes only, cold start.
+``benchmarks/plan_bench.py`` solves it at twice the fast planner's resolution and compares
 objectives. Because the pinocchio wheel has no CasADi bindings, the UR10e forward
 kinematics is restated symbolically here from the same DH table (a test checks it against
 :mod:`dual_grasp.model.kinematics`).
@@ -20,9 +22,8 @@ from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path
 from dual_grasp.model.scene import Scene
 from dual_grasp.planning.bound import cold_start
-from dual_grasp.planning.constraints import SIDES, FrictionCone, PathCoefficients
-from dual_grasp.planning.ocp import OcpResult, OcpSetup
-from dual_grasp.planning.trajectory import JerkProfile
+from dual_grasp.planning.constraints import SIDES, PathCoefficients, PathConstraints, point_channels
+from dual_grasp.planning.ocp import OcpResult, OcpSetup, interval_cost
 
 
 def dh_fk_casadi(q: ca.SX, base: np.ndarray, tool: np.ndarray) -> tuple[ca.SX, ca.SX]:
@@ -58,14 +59,18 @@ def dh_fk_casadi(q: ca.SX, base: np.ndarray, tool: np.ndarray) -> tuple[ca.SX, c
 
 
 class PlainOcp:
-    """Eq 29 with q in the state, RK4 and node-only constraints (the paper's formulation)."""
+    """Eq 29 with q in the state, RK4 and node-only constraints (the paper's formulation).
 
-    def __init__(self, scene: Scene, path: Path, coeffs: PathCoefficients, cones: list[FrictionCone],
+    The rows come from the same constraint objects as the fast planner's; only the joint speeds
+    are q̇ from the state's q through the symbolic Jacobian instead of q'(s)·ṡ.
+    """
+
+    def __init__(self, scene: Scene, path: Path, coeffs: PathCoefficients, constraints: PathConstraints,
                  setup: OcpSetup) -> None:  # fmt: skip
         t0 = time.perf_counter()
-        self.setup = setup
-        n, m = setup.intervals, setup.m
-        ns = 3 * m
+        self.setup, self.constraints = setup, constraints
+        mode, n = setup.fp, setup.intervals
+        m, ns = mode.m, mode.nx
         # ξ_j'(s): palm twists per unit ṡ (eq 30b-c), interpolated like the force coefficients.
         s_grid = coeffs.s
         unit = path.motion(s_grid, np.ones_like(s_grid), np.zeros_like(s_grid))
@@ -89,7 +94,7 @@ class PlainOcp:
         t_e = ca.SX.sym("t_e")
         x = ca.SX.sym("x", nx, n + 1)
         u = ca.SX.sym("u", m, n)
-        fp_c = ca.SX.sym("f_p") if m == 1 else None
+        fp_c = ca.SX.sym("f_p", mode.n_const)
         h = t_e / n
         g, lbg, ubg = [], [], []
         for k in range(n):
@@ -101,43 +106,30 @@ class PlainOcp:
             g.append(x[:, k + 1] - (xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
             lbg.append(np.zeros(nx))
             ubg.append(np.zeros(nx))
-        qd_max = np.tile(setup.qd_max, 2)
-        scale = setup.fp_max
+        qd_max = constraints.joint_speed.qd_max
         for k in range(n + 1):
             xk = x[:, k]
-            sk, sdk, sddk = xk[0], xk[m], xk[2 * m]
-            fpk = xk[1] if m == 2 else fp_c
-            ck = interp(ca.fmin(ca.fmax(sk, 0), 1))
-            ch = [ck[i] * sdk**2 + ck[8 + i] * sddk + ck[16 + i] + ck[24 + i] * fpk for i in range(8)]
-            for cone in cones:
-                g += [(cone.tangential_sq(ch) - cone.push(ch) ** 2) / scale**2, cone.push(ch) / scale]
-                lbg += [[-np.inf], [0.0]]
-                ubg += [[0.0], [np.inf]]
+            sk, sdk, sddk, fpk = mode.place(xk, fp_c)
+            ch = point_channels(interp(ca.fmin(ca.fmax(sk, 0), 1)), sdk, sddk, fpk)  # the table's first 32 columns
+            rows = constraints.friction.grid_rows(ch, 1)
+            g += rows.expr
+            lbg.append(rows.lo)
+            ubg.append(rows.hi)
             g.append(f_qdot(sk, sdk, xk[ns : ns + 6], xk[ns + 6 : ns + 12]) / qd_max)
             lbg.append(-np.ones(12))
             ubg.append(np.ones(12))
-        if m == 2:
-            fp, fpd, fpdd, jf = x[1, :-1], x[3, :-1], x[5, :-1], u[1, :]
-            cost = t_e + setup.k1 * ca.sum2(h * fp + h**2 / 2 * fpd + h**3 / 6 * fpdd + h**4 / 24 * jf)
-        else:
-            cost = t_e * (1 + setup.k1 * fp_c)
-        cost = cost + setup.k2 * h * ca.sumsqr(u)
-        w = ca.vertcat(t_e, ca.vec(x), ca.vec(u), *([fp_c] if m == 1 else []))
+        cost = ca.sum2(interval_cost(setup)(ca.repmat(h, 1, n), x[:ns, :-1], u, fp_c))
+        w = ca.vertcat(t_e, ca.vec(x), ca.vec(u), fp_c)
 
         q0 = coeffs.q[0]
+        sq = constraints.squeeze
         lx, ux = np.full((nx, n + 1), -np.inf), np.full((nx, n + 1), np.inf)
-        lx[0], ux[0], lx[m] = 0.0, 1.0, 0.0
-        if m == 2:
-            lx[1], ux[1] = setup.fp_min, setup.fp_max
-        for k, s_end in ((0, 0.0), (n, 1.0)):
-            lx[0, k] = ux[0, k] = s_end
-            lx[m:ns, k] = ux[m:ns, k] = 0.0
+        lx[:ns], ux[:ns] = mode.state_bounds(n, sq.fp_min, sq.fp_max)
         lx[ns:, 0] = ux[ns:, 0] = q0  # q(0) from the IK branch of the home posture (29c)
-        umax = np.repeat(setup.u_max[:m], n).reshape(m, n, order="C")
-        self._lbw = np.concatenate([[0.05], lx.ravel(order="F"), (-umax).ravel(order="F")]
-                                   + ([[setup.fp_min]] if m == 1 else []))  # fmt: skip
-        self._ubw = np.concatenate([[120.0], ux.ravel(order="F"), umax.ravel(order="F")]
-                                   + ([[setup.fp_max]] if m == 1 else []))  # fmt: skip
+        umax = constraints.jerk.limits(m, n)
+        n_c = mode.n_const
+        self._lbw = np.concatenate([[0.05], lx.ravel(order="F"), (-umax).ravel(order="F"), np.full(n_c, sq.fp_min)])
+        self._ubw = np.concatenate([[120.0], ux.ravel(order="F"), umax.ravel(order="F"), np.full(n_c, sq.fp_max)])
         self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
         self._q0, self._nx = q0, nx
         opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": setup.max_iter,
@@ -148,10 +140,11 @@ class PlainOcp:
     def solve(self) -> OcpResult:
         """Cold-started IPOPT solve (the paper's practice)."""
         st = self.setup
-        n, m = st.intervals, st.m
-        guess = cold_start(st)
+        mode, n = st.fp, st.intervals
+        m = mode.m
+        guess = cold_start(st, self.constraints.squeeze)
         x = np.hstack([guess.x, np.tile(self._q0, (n + 1, 1))]).T
-        parts = [[guess.t_e], x.ravel(order="F"), guess.u.T.ravel(order="F")] + ([[guess.f_p]] if m == 1 else [])
+        parts = [[guess.t_e], x.ravel(order="F"), guess.u.T.ravel(order="F"), np.full(mode.n_const, guess.f_p)]
         x0 = np.clip(np.concatenate(parts), self._lbw, self._ubw)
         t0 = time.perf_counter()
         sol = self._solver(x0=x0, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg)
@@ -160,18 +153,12 @@ class PlainOcp:
         w = np.asarray(sol["x"]).ravel()
         xs = w[1 : 1 + self._nx * (n + 1)].reshape((self._nx, n + 1), order="F")
         us = w[1 + self._nx * (n + 1) : 1 + self._nx * (n + 1) + m * n].reshape((m, n), order="F")
-        if m == 1:
-            x0p = np.array([[0.0, w[-1]], [0.0, 0.0], [0.0, 0.0]])
-            u2 = np.column_stack([us[0], np.zeros(n)])
-        else:
-            x0p = xs[:6, 0].reshape(3, 2)
-            u2 = us.T
+        fp = w[w.size - mode.n_const :]
         return OcpResult(
-            profile=JerkProfile.uniform(float(w[0]), x0p, u2),
+            profile=mode.profile(np.full(n, float(w[0]) / n), xs[: mode.nx, 0], us, fp),
             objective=float(sol["f"]),
             status=str(stats["return_status"]),
             success=bool(stats["success"]),
             iterations=int(stats["iter_count"]),
             wall_time_s=wall,
         )
-

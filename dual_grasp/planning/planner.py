@@ -25,11 +25,11 @@ from dual_grasp.model.scene import Scene
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
 from dual_grasp.planning.constraints import (
     SIDES,
-    FrictionCone,
     PathCoefficients,
-    friction_cones,
+    PathConstraints,
     joint_path,
     path_coefficients,
+    path_constraints,
 )
 from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
 from dual_grasp.planning.trajectory import uniform_grid
@@ -118,7 +118,7 @@ class Problem:
     model: str
     setup: OcpSetup
     coeffs: PathCoefficients
-    cones: list[FrictionCone]
+    constraints: PathConstraints
 
 
 def _interior(opts: PlanOptions, n: int) -> int:
@@ -129,11 +129,8 @@ def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
     """Validate a request and tabulate its constraint coefficients (IK, reachability)."""
     model, n, k1, k2 = _check_request(scene, path, mode, opts)
     coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
-    setup = OcpSetup(
-        mode=mode, intervals=n, k1=k1, k2=k2, fp_min=scene.fp_min, fp_max=scene.fp_max,
-        u_max=scene.u_max, qd_max=scene.qd_max, interior=_interior(opts, n), max_iter=opts.max_iter,
-    )  # fmt: skip
-    return Problem(scene, path, model, setup, coeffs, friction_cones(scene, model))
+    setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=_interior(opts, n), max_iter=opts.max_iter)
+    return Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
 
 
 def plan_grasp(
@@ -162,13 +159,16 @@ def plan_grasp(
     say = progress or (lambda _msg: None)
     t_start = time.perf_counter()
     prob = prepare(scene, path, mode, opts)
-    setup, coeffs, cones, model = prob.setup, prob.coeffs, prob.cones, prob.model
+    setup, coeffs, constraints, model = prob.setup, prob.coeffs, prob.constraints, prob.model
     n = setup.intervals
     say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {coeffs.s.size} points ready")
-    bound = convex_bound(coeffs, cones, setup)
+    bound = convex_bound(coeffs, constraints)
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
-    guess = warm_start(bound, coeffs, cones, setup, WARM_SLOWDOWN) if opts.warm_start else cold_start(setup)
-    ocp = ReducedOcp(coeffs, cones, setup, s_nodes=guess.x[:, 0])
+    if opts.warm_start:
+        guess = warm_start(bound, coeffs, constraints, setup, WARM_SLOWDOWN)
+    else:
+        guess = cold_start(setup, constraints.squeeze)
+    ocp = ReducedOcp(coeffs, constraints, setup, s_nodes=guess.x[:, 0])
     say(f"OCP built in {ocp.build_time_s:.2f} s ({int(ocp.joints.sum())} of {ocp.joints.size} joint-speed rows "
         "can bind); solving with IPOPT ...")
     candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine else 0, say)
@@ -226,23 +226,27 @@ def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts:
                   build_time_s: float, say: Progress) -> Plan:  # fmt: skip
     """The best candidate whose sampled plan passes the fine-grid re-check.
 
-    Best objective first; a refinement that stretched intervals until the fine grid sees a
-    violation falls back to the previous candidate.
+    Best objective first. A refinement may stretch intervals until the fine grid sees a
+    violation between the OCP's check points; such a candidate is dropped for the previous
+    accepted one (the grid before that refinement pass), which is then re-checked in turn.
 
     Raises
     ------
     SolverError
         When no candidate passes ("recheck" status).
     """
-    for res in reversed(candidates):
-        plan = sample_plan(prob.scene, prob.path, prob.setup.mode, prob.model, res, prob.setup, t_lb, opts.max_dt,
-                           build_time_s)  # fmt: skip
+    for i in range(len(candidates) - 1, -1, -1):
+        plan = sample_plan(prob, candidates[i], prob.setup, t_lb, opts.max_dt, build_time_s)
         ratios = plan.extras["recheck"]
         worst = max(ratios.values())
         if worst <= 1.0 + opts.tolerance:
             return plan
         name = max(ratios, key=ratios.get)
-        say(f"candidate violates '{name}' by {100 * (worst - 1):.1f} % on the fine grid; trying the previous one")
+        if i:
+            previous = "the uniform grid" if i == 1 else f"refinement pass {i - 1}"
+            say(f"refinement pass {i} failed the fine-grid re-check: its plan exceeds '{name}' by "
+                f"{100 * (worst - 1):.1f} % between the OCP's check points (> {100 * opts.tolerance:g} % on the "
+                f"{1e3 * opts.max_dt:g} ms grid); using the previous accepted grid ({previous}) instead")
     raise SolverError(
         "recheck",
         f"the sampled plan violates '{name}' by {100 * (worst - 1):.1f} % (> {100 * opts.tolerance:.0f} %); "
@@ -250,18 +254,15 @@ def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts:
     )
 
 
-def sample_plan(
-    scene: Scene,
-    path: Path,
-    mode: str,
-    model: str,
-    res: OcpResult,
-    setup: OcpSetup,
-    t_lb: float,
-    max_dt: float,
-    build_time_s: float,
-) -> Plan:
-    """Integrate the optimal controls exactly on a ≤ max_dt grid and evaluate everything there."""
+def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float, max_dt: float, build_time_s: float
+                ) -> Plan:  # fmt: skip
+    """Integrate the optimal controls exactly on a ≤ max_dt grid and evaluate everything there.
+
+    Every sample is computed with the math core from the sampled motion (not the OCP's
+    interpolated coefficients), and every constraint's worst ratio on that grid is stored in
+    ``extras["recheck"]``. ``setup`` is the problem ``res`` solved (its N, k1, k2).
+    """
+    scene, path, mode, model = prob.scene, prob.path, setup.mode, prob.model
     prof = res.profile
     t = uniform_grid(prof.t_e, max_dt)
     x, u = prof.sample(t)
@@ -278,7 +279,7 @@ def sample_plan(
         q_left=q[:, :6], q_right=q[:, 6:], qd_left=qd[:, :6], qd_right=qd[:, 6:],
         f_left=forces.f_left, f_right=forces.f_right, t_left_N=forces.t_left_N, t_right_N=forces.t_right_N,
     )  # fmt: skip
-    recheck = constraint_ratios(scene, model, samples, u)
+    recheck = prob.constraints.recheck(samples, u)
     params = PlanParams(
         mass=scene.mass, inertia=scene.inertia, mu=scene.mu, mu_star=scene.mu_star,
         contact_radius=scene.contact_radius, width=scene.width, e_x=scene.e_x, e_y=scene.e_y, R_bl=scene.R_bl,
@@ -301,26 +302,3 @@ def sample_plan(
         extras={"recheck": recheck, "t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb},
     )
 
-
-def constraint_ratios(scene: Scene, model: str, samples: PlanSamples, u: np.ndarray) -> dict[str, float]:
-    """Worst ratio of every constraint on the sample grid (≤ 1 satisfied), named for reports.
-
-    Evaluated with the math core on the sampled motion (not the OCP's interpolated
-    coefficients), with the same friction-model registry the OCP and the bound use.
-
-    Parameters
-    ----------
-    u : (n, 2) jerks [s⃛, f⃛_p] active at each sample.
-    """
-    forces = grasp.ContactForces(
-        f_left=samples.f_left, f_right=samples.f_right, t_left_N=samples.t_left_N, t_right_N=samples.t_right_N
-    )
-    friction = grasp.friction_ratio(forces, scene, model)
-    out = {f"{side} friction": float(np.max(friction[:, j])) for j, side in enumerate(SIDES)}
-    for side in SIDES:
-        out[f"{side} joint speed"] = float(np.max(np.abs(getattr(samples, f"qd_{side}")) / scene.qd_max))
-    out["f_p max"] = float(np.max(samples.f_p) / scene.fp_max)
-    out["f_p min"] = float(scene.fp_min / np.min(samples.f_p))
-    out["s jerk"] = float(np.max(np.abs(u[:, 0])) / scene.u_max[0])
-    out["f_p jerk"] = float(np.max(np.abs(u[:, 1])) / scene.u_max[1])
-    return out

@@ -172,9 +172,9 @@ def test_scene_yaml_comments_state_the_declared_units() -> None:
 
 
 def test_missing_key_names_what_and_unit(raw: dict) -> None:
-    with pytest.raises(ConfigError, match=r"^box\.mass: missing key \(m_b.*, kg\); add it"):
+    with pytest.raises(ConfigError, match=r"^box\.mass: missing key; add it \(m_b.*, kg; config/scene\.yaml"):
         scene_from_dict(_set(raw, "box.mass", _DELETE))
-    with pytest.raises(ConfigError, match=r"^robots\.left\.home_q: missing key \(.*, rad\)"):
+    with pytest.raises(ConfigError, match=r"^robots\.left\.home_q: missing key; add it \(.*, rad; "):
         scene_from_dict(_set(raw, "robots.left.home_q", _DELETE))
 
 

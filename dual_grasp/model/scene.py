@@ -386,17 +386,17 @@ def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
             raise ConfigError(f"{prefix}{key}", f"unknown key; allowed here: {', '.join(expected)}")
     for key, spec in expected.items():
         if key not in d:
-            raise ConfigError(f"{prefix}{key}", f"missing key{_describe(spec)}; add it (config/scene.yaml lists "
+            raise ConfigError(f"{prefix}{key}", f"missing key; add it ({_describe(spec)}config/scene.yaml lists "
                                                 "every key with its unit)")
 
 
 def _describe(spec: Any) -> str:
-    """" (what, unit)" of a YAML key's declarations for a missing-key message; "" for a section."""
+    """"what, unit; " of a YAML key's declarations for a missing-key message; "" for a section."""
     params = [p for _, p in spec] if isinstance(spec, list) else [spec] if isinstance(spec, Param) else []
     if not params:
         return ""
     unit = "" if params[0].unit in ("", "1") else f", {params[0].unit}"
-    return f" ({' and '.join(p.doc for p in params)}{unit})"
+    return f"{' and '.join(p.doc for p in params)}{unit}; "
 
 
 def _number(v: Any, where: str) -> float:

@@ -1,7 +1,8 @@
 """``dual-grasp``: the command-line entry point (plan | simulate | …).
 
-Every user error ends as one line on stderr and exit code 2; the planner's progress goes
-to stdout as it happens.
+Exit codes: 0 done (and, for ``simulate``, ``analyze`` and ``demo``, the box was held); 2 a user error,
+as one line on stderr; 3 the box was not held (the verdict line says why); 130 interrupted. The
+planner's progress goes to stdout as it happens.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import TYPE_CHECKING
 from dual_grasp.errors import ConfigError, DualGraspError
 
 if TYPE_CHECKING:
-    pass
+    from dual_grasp.analysis.verdict import Verdict
 
 
 def _add_plan_args(p: argparse.ArgumentParser) -> None:
@@ -57,6 +58,10 @@ def _plan(args: argparse.Namespace) -> int:
 
         for f in plot_plan(plan, args.plots):
             print(f"wrote {f}")
+    if plan.params.friction_model == "paper":
+        print("note: the paper friction model checks sliding (eq 12c) and torsion (eq 15) apart; the coupled limit of "
+              "a flat palm (limit surface) is not checked, and such a plan can slip in the simulator "
+              "(dual-grasp simulate; docs/planner.md)")
     print("\nTables 1 and 2 (m/s, m/s², rad/s, rad/s², s, N):")
     print(TABLE_HEADER)
     print(table_row(summarize(plan)))
@@ -67,6 +72,7 @@ def _analyze(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.report import write_report
     from dual_grasp.analysis.run import compute_metrics, load_run
     from dual_grasp.analysis.run_plots import plot_run
+    from dual_grasp.analysis.verdict import judge
     from dual_grasp.model.plan import Plan
 
     data = load_run(args.bag, Plan.read_json(args.plan) if args.plan else None)
@@ -78,7 +84,16 @@ def _analyze(args: argparse.Namespace) -> int:
         slip = f", slip {q.slip_mm:.2f} mm / {q.slip_deg:.2f} deg" if q.slip_mm is not None else ""
         print(f"  {side}: eps_max {q.eps_max:+.1f} %, eps_med {q.eps_med:+.1f} %, "
               f"friction ratio max {q.friction_max:.3f}{slip}")
-    return 0
+    verdict = judge(metrics)
+    print(verdict)
+    return _verdict_code(verdict)
+
+
+def _verdict_code(verdict: Verdict) -> int:
+    """0 when the box was held, EXIT_NOT_HELD otherwise (the verdict line is already printed)."""
+    from dual_grasp.analysis.verdict import EXIT_NOT_HELD
+
+    return 0 if verdict.held else EXIT_NOT_HELD
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -89,7 +104,7 @@ def _simulate(args: argparse.Namespace) -> int:
     out = simulate(args.plan, args.scene, args.hold, args.out)
     print(f"wrote {out.report}, metrics.json, summary.txt" + "".join(f"\n  {p.name}" for p in out.plots))
     print(out.summary)
-    return 0
+    return _verdict_code(out.verdict)
 
 
 def _request(args: argparse.Namespace) -> int:
@@ -122,6 +137,7 @@ def _recover(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    from dual_grasp.analysis.verdict import judge
     from dual_grasp.app.demo import run_demo
     from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions
     from dual_grasp.app.summary import summary_table
@@ -139,7 +155,7 @@ def _demo(args: argparse.Namespace) -> int:
         print(f"  {v.file.name}: {v.frames} frames {v.width}×{v.height} at {v.fps:g} fps, {v.size_bytes / 1e3:.0f} kB, "
               f"{v.render_s_per_frame * 1e3:.0f} ms per frame to render, {v.total_s:.1f} s in all")
     print(summary_table(res))
-    return 0
+    return _verdict_code(judge(res.metrics))
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -27,8 +27,7 @@ def joint_speed_note(ratio: float, qd_max: float) -> str:
     if ratio <= 1.0:
         return "within the planner's joint-speed limit."
     return (f"{(ratio - 1.0) * 100:.1f} % above the joint-speed limit the planner used (eq 29e, q̇_max up to "
-            f"{qd_max:.2f} rad/s): the plan keeps every joint ≤ 1, the admittance corrections add to it. "
-            "The controller caps commands at the UR10e's higher hardware limits (scene limits.qd_hw_max).")
+            f"{qd_max:.2f} rad/s): the plan keeps every joint ≤ 1, the admittance corrections add to it.")
 
 
 def slip_flag_text(m: RunMetrics) -> str:
@@ -114,6 +113,8 @@ def render_report(m: RunMetrics, bag: str, plots: list[FsPath]) -> str:
         qd_max = max(m.qd_max)
         L.append("| arm | max \\|q̇\\|/q̇max measured | meaning |\n|---|---|---|")
         L += [f"| {k} | {r:.3f} | {joint_speed_note(r, qd_max)} |" for k, r in m.qd_ratio_max.items()]
+        L += ["", "The controller caps its commands at the UR10e's hardware limits (scene `limits.qd_hw_max`), "
+              "which are higher than the planner's."]
     else:
         L.append("No joint states recorded.")
     L += ["", "## Admittance controllers", ""]

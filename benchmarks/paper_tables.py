@@ -24,7 +24,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 import casadi  # noqa: E402
 import numpy as np  # noqa: E402
 
-from dual_grasp.analysis.tables import TABLE_HEADER, PlanSummary, summarize, table_row  # noqa: E402
+from dual_grasp.analysis.tables import TABLE_HEADER, PlanSummary, labels, summarize, table_row  # noqa: E402
 from dual_grasp.model.grasp import static_fp_min  # noqa: E402
 from dual_grasp.model.path import motion_path  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
@@ -53,10 +53,8 @@ def machine() -> str:
 
 def paper_row(motion: str, mode: str) -> str:
     rd, rdd, w, wd, t_e, f0, fmax, fmed = PAPER[motion][MODES.index(mode)]
-    return (
-        f"{motion:<8}{mode:<10}{'(paper)':<15}{rd:8.2f}{rdd:9.2f}{w:8.2f}{wd:8.2f}{t_e:7.2f}"
-        f"{f0:8.1f}{fmax:8.1f}{fmed:8.1f}"
-    )
+    figures = f"{rd:8.2f}{rdd:9.2f}{w:8.2f}{wd:8.2f}{t_e:7.2f}{f0:8.1f}{fmax:8.1f}{fmed:8.1f}"
+    return labels(motion, mode, "(paper)") + figures
 
 
 def main() -> None:

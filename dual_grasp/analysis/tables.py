@@ -52,8 +52,24 @@ def summarize(plan: Plan) -> PlanSummary:
     )
 
 
-TABLE_HEADER = (
-    f"{'motion':<8}{'f_p':<10}{'friction':<15}{'|rd|max':>8}{'|rdd|max':>9}{'|w|max':>8}{'|wd|max':>8}"
+# Widths of the text columns; a longer name is cut with "…" so one space always separates columns.
+LABEL_WIDTHS = (12, 10, 15)  # motion, f_p mode, friction model
+
+
+def cell(text: str, width: int) -> str:
+    """``text`` left-aligned in ``width`` characters, cut to width − 1 with a trailing "…" if longer."""
+    if len(text) > width - 1:
+        text = text[: width - 2] + "…"
+    return f"{text:<{width}}"
+
+
+def labels(motion: str, fp_mode: str, friction_model: str) -> str:
+    """The three text columns of a table row (motion, f_p mode, friction model)."""
+    return "".join(cell(t, w) for t, w in zip((motion, fp_mode, friction_model), LABEL_WIDTHS, strict=True))
+
+
+TABLE_HEADER = labels("motion", "f_p", "friction") + (
+    f"{'|rd|max':>8}{'|rdd|max':>9}{'|w|max':>8}{'|wd|max':>8}"
     f"{'t_e':>7}{'f_p(0)':>8}{'f_p,max':>8}{'f_p,med':>8}{'t_lb':>7}{'t_e/t_lb':>9}"
 )
 
@@ -62,6 +78,6 @@ def table_row(p: PlanSummary) -> str:
     """One fixed-width line under TABLE_HEADER."""
     lb = f"{p.t_lb:7.2f}{p.t_ratio:9.3f}" if p.t_lb else f"{'-':>7}{'-':>9}"
     return (
-        f"{p.motion:<8}{p.fp_mode:<10}{p.friction_model:<15}{p.rd_max:8.2f}{p.rdd_max:9.2f}{p.omega_max:8.2f}"
+        f"{labels(p.motion, p.fp_mode, p.friction_model)}{p.rd_max:8.2f}{p.rdd_max:9.2f}{p.omega_max:8.2f}"
         f"{p.omegad_max:8.2f}{p.t_e:7.2f}{p.fp_0:8.1f}{p.fp_max:8.1f}{p.fp_med:8.1f}{lb}"
     )

@@ -204,6 +204,7 @@ def test_analyze_ground_truth_bag(plan, tmp_path: Path) -> None:
     v = m["verdict"]
     assert v["held"] is True and v["text"].startswith("box held: yes (")
     assert report.splitlines()[2] == "**Box held: yes** — " + "; ".join(v["reasons"]) + "."
+    assert v["text"] in r.stdout.splitlines()
     assert m["slip_flags"] == {side: {"onsets": 0, "flagged_s": 0.0, "first_t": None} for side in ("left", "right")}
     assert "controller slip flag (its F/T friction estimate, not ground truth): left never set" in report
     for k in ("palm_forces", "net_force", "joint_ratios"):

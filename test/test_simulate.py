@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from dual_grasp.app.simulate import simulate
+from dual_grasp.analysis.verdict import EXIT_NOT_HELD
 from dual_grasp.cli import main
 from dual_grasp.model.path import motion_path
 from dual_grasp.model.scene import SIDES, load_scene
@@ -66,7 +66,7 @@ def test_simulate_writes_report_metrics_summary_and_plots(run, capsys):
     assert "Table 3" in (run / "report.md").read_text(encoding="utf-8")
 
 
-def test_a_paper_friction_plan_is_not_held_and_every_file_says_so(tmp_path):
+def test_a_paper_friction_plan_is_not_held_and_every_file_says_so(tmp_path, capsys):
     """--friction paper bounds sliding and torsion apart; the flat palm's coupled limit is exceeded and the box slips.
 
     The summary's cone counts are the report's (same window, same ratio): they cannot disagree.
@@ -75,13 +75,16 @@ def test_a_paper_friction_plan_is_not_held_and_every_file_says_so(tmp_path):
                       PlanOptions(intervals=16, refine=False, friction_model="paper"))
     f = tmp_path / "plan.json"
     plan.write_json(f)
-    out = simulate(f, None, 0.5, tmp_path / "run")
-    assert not out.verdict.held
-    assert any("slipped" in r or "friction cone" in r for r in out.verdict.reasons), out.verdict
+    assert main(["simulate", "--plan", str(f), "--out", str(tmp_path / "run"), "--hold", "0.5"]) == EXIT_NOT_HELD
+    printed = capsys.readouterr().out
     m, top, line = _verdicts(tmp_path / "run")
-    assert m["verdict"] == out.verdict.to_dict()
-    assert line == str(out.verdict) and top == "**Box held: NO** — " + "; ".join(out.verdict.reasons) + "."
-    rows = {ln.split()[0]: ln.split() for ln in out.summary.splitlines()[3:5]}
+    v = m["verdict"]
+    assert v["held"] is False
+    assert any("slipped" in r or "friction cone" in r for r in v["reasons"]), v
+    assert line == v["text"] and top == "**Box held: NO** — " + "; ".join(v["reasons"]) + "."
+    assert v["text"] in printed.splitlines()
+    summary = (tmp_path / "run" / "summary.txt").read_text(encoding="utf-8")
+    rows = {ln.split()[0]: ln.split() for ln in summary.splitlines()[3:5]}
     for side in SIDES:
         palm = m["palms"][side]
         assert rows[side][-3:] == [str(palm["outside_cone"]), "/", str(palm["cone_samples"])]

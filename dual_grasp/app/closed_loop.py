@@ -50,7 +50,8 @@ class ClosedLoopResult:
     object_pos : (k, 3) m, box COM (ground truth).
     object_rot : (k, 3, 3) box orientation R_0b (ground truth).
     q, qd : (k, 2, 6) joint angles (rad) and velocities (rad/s) [side, joint], UR joint order.
-    contact_force : (k, 2, 3) N, force each palm exerts on the box, F_0 (ground truth).
+    contact_wrench : (k, 2, 6) N, N m: wrench each palm exerts on the box, F_0, about the contact centre (truth).
+    transitions : the controllers' state changes, (step k, side index, state value, reason) in time order.
     metrics : dict of the acceptance figures (see :func:`metrics`).
     """
 
@@ -71,7 +72,8 @@ class ClosedLoopResult:
     object_rot: np.ndarray
     q: np.ndarray
     qd: np.ndarray
-    contact_force: np.ndarray
+    contact_wrench: np.ndarray
+    transitions: list[tuple[int, int, int, str]]
     metrics: dict[str, float]
 
 
@@ -136,7 +138,8 @@ def run_closed_loop(
     obj_rot = np.zeros((steps, 3, 3))
     q_all = np.zeros((steps, 2, 6))
     qd_all = np.zeros((steps, 2, 6))
-    cf = np.zeros((steps, 2, 3))
+    cw_all = np.zeros((steps, 2, 6))
+    transitions: list[tuple[int, int, int, str]] = []
     plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
     # ground truth with the true μ (the simulator's), not μ*: what the rubber really allows
     w_sliding = sliding_weights(scene.mu)
@@ -150,6 +153,8 @@ def run_closed_loop(
             cmd = ctrl[side].step(tk, readings.q[side], readings.wrench["left"], readings.wrench["right"], dt)
             qd[side] = cmd.qd
             state[k, j] = int(cmd.state)
+            if k == 0 or state[k - 1, j] != state[k, j]:
+                transitions.append((k, j, int(cmd.state), cmd.reason))
             if side == "left" and cmd.diagnostics is not None:
                 s[k] = cmd.diagnostics.s
                 f_p_est[k] = cmd.diagnostics.f_p_estimated
@@ -172,7 +177,7 @@ def run_closed_loop(
             sign = 1.0 if side == "left" else -1.0
             f_n[k, j] = sign * float(R_0l[:, 2] @ f0)
             cw = readings.contact_wrench[side]
-            q_all[k, j], qd_all[k, j], cf[k, j] = readings.q[side], readings.qd[side], cw[:3]
+            q_all[k, j], qd_all[k, j], cw_all[k, j] = readings.q[side], readings.qd[side], cw
             fl = R_0l.T @ cw[:3]
             fn = sign * fl[2]
             f_n_true[k, j] = fn
@@ -187,7 +192,7 @@ def run_closed_loop(
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,
-                           contact_force=cf, metrics={})
+                           contact_wrench=cw_all, transitions=transitions, metrics={})
     return dataclasses.replace(res, metrics=metrics(res))
 
 

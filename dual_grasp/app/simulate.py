@@ -33,8 +33,9 @@ class SimulateOutput:
 def closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
     """The closed loop's ground truth as the analysis's RunData (times from the plan's s = 0).
 
-    Contact-against-box slip becomes ``true_slip``. The closed loop records the controllers' states but
-    not their reasons (``reason`` "") nor their slip flag (``slip_detected`` None).
+    Contact-against-box slip becomes ``true_slip``, the contact wrenches ``contact`` (force and torsion,
+    so the coupled friction ratio is computed too). The closed loop records the controllers' state changes
+    with their reasons, not their slip flag (``slip_detected`` None).
     """
     t = res.t - res.t_start
     T = np.repeat(np.eye(4)[None], len(t), axis=0)
@@ -42,11 +43,10 @@ def closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
     data = RunData(plan=plan, plan_source="--plan", object_pose=(t, T))
     for j, side in enumerate(SIDES):
         data.joints[side] = (t, res.q[:, j], res.qd[:, j])
-        data.contact[side] = (t, res.contact_force[:, j])
+        data.contact[side] = (t, res.contact_wrench[:, j])
         data.true_slip[side] = (t, res.slip[:, j])
-        for k in np.flatnonzero(np.diff(res.state[:, j], prepend=-1)):  # the state changes
-            data.states.append((float(t[k]), side, State(res.state[k, j]).name, "",
-                                float(res.coupled_ratio[k, j]), None))
+    data.states = [(float(t[k]), SIDES[j], State(state).name, reason, float(res.coupled_ratio[k, j]), None)
+                   for k, j, state, reason in res.transitions]
     data.states.sort()
     return data
 

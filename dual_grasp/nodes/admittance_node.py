@@ -80,6 +80,9 @@ from dual_grasp.nodes.params import NodeParam, declare
 
 WATCHDOG_PERIOD = 0.005  # s, steady clock
 NODE_NAME = "admittance_node"
+# s a plan may take from the pre-squeeze and still be taken: the first reading of a simulator comes one step
+# after it starts its clock, and a plan stamped exactly one pre-squeeze ahead arrives a little later
+START_TOLERANCE = 0.05
 PARAMS = (
     NodeParam("side", "left", "the arm this controller drives", choices=SIDES),
     NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
@@ -167,7 +170,7 @@ class AdmittanceNode(Node):
         plan, t_start = self._pending
         self._pending = None
         lead, presqueeze = t_start - t, self.ctrl.gains.presqueeze_time
-        if lead < presqueeze and not self.ctrl.active:
+        if lead < presqueeze - START_TOLERANCE and not self.ctrl.active:
             self.get_logger().error(
                 f"plan refused, staying {self.ctrl.state.name}: it starts in {lead:.2f} s, less than the "
                 f"{presqueeze:g} s pre-squeeze (presqueeze_time of the gains); request it with start_delay >= "

@@ -26,7 +26,7 @@ ALLOWED = {
     "nodes": {"model", "planning", "control", "sim", "recording", "analysis"},
     "app": {"model", "planning", "control", "sim", "recording", "analysis", "nodes"},
 }
-TOP_LEVEL = {"dual_grasp.errors", "dual_grasp.resources", "dual_grasp"}
+TOP_LEVEL = {"dual_grasp.errors", "dual_grasp.resources", "dual_grasp.topics", "dual_grasp"}
 PURE = ("model", "planning", "control", "sim", "recording", "analysis")  # no ROS in these
 
 

@@ -7,7 +7,7 @@ import os
 from pathlib import Path as FsPath
 from typing import Any
 
-from dual_grasp.analysis.run import CONE_LIMIT, OBJECT_TOPIC, RunMetrics
+from dual_grasp.analysis.run import CONE_LIMIT, RunMetrics
 from dual_grasp.analysis.verdict import (
     CONE_RUN_S,
     PALM_MOTION_DEG,
@@ -16,6 +16,7 @@ from dual_grasp.analysis.verdict import (
     TRUE_SLIP_MM,
     judge,
 )
+from dual_grasp.topics import OBJECT_POSE_TOPIC
 
 
 def _f(x: float | None, fmt: str = ".2f") -> str:
@@ -60,7 +61,8 @@ def render_report(m: RunMetrics, bag: str, plots: list[FsPath]) -> str:
          f"- bag: `{bag}`{note}",
          f"- plan: {m.plan_source}; time zero = its execution start (GraspPlan header.stamp)",
          f"- achieved kinematics from: {m.kinematics_source}"
-         + ("" if m.kinematics_source == OBJECT_TOPIC else " (no ground-truth object pose recorded: planned values)"),
+         + ("" if m.kinematics_source == OBJECT_POSE_TOPIC
+            else " (no ground-truth object pose recorded: planned values)"),
          "", "## Table 1: object velocity and acceleration maxima", "",
          "| | \\|ṙ\\|max (m/s) | \\|r̈\\|max (m/s²) | \\|ω\\|max (rad/s) | \\|ω̇\\|max (rad/s²) |",
          "|---|---|---|---|---|",

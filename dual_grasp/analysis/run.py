@@ -34,26 +34,16 @@ from dual_grasp.model.plan import SCHEMA, SIDES, Plan
 from dual_grasp.model.rotations import continuous_quats, pose_distance
 from dual_grasp.recording.bag import read_bag
 from dual_grasp.recording.plan_msg import plan_from_msg
+from dual_grasp.topics import (
+    OBJECT_POSE_TOPIC,
+    PLAN_TOPIC,
+    contact_wrench_topic,
+    joint_states_topic,
+    state_topic,
+    wrench_topic,
+)
 
-PLAN_TOPIC = "/dual_grasp/plan"
-OBJECT_TOPIC = "/sim/object_pose"
 CONE_LIMIT = 0.99  # |f_T|/(μ f_N) counted as "at the cone": a sliding contact's friction saturates at 1
-
-
-def joint_topic(side: str) -> str:
-    return f"/{side}/joint_states"
-
-
-def ft_topic(side: str) -> str:
-    return f"/{side}/force_torque_sensor_broadcaster/wrench"
-
-
-def contact_topic(side: str) -> str:
-    return f"/sim/{side}/contact_wrench"
-
-
-def admittance_topic(side: str) -> str:
-    return f"/{side}/admittance/state"
 
 
 # ----------------------------------------------------------------------------- data from a bag
@@ -121,8 +111,8 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
     Time zero is the recorded plan's header.stamp; with ``--plan`` and no recorded plan it is the
     first AdmittanceState in EXECUTING, else the first message of the bag.
     """
-    topics = [PLAN_TOPIC, OBJECT_TOPIC] + [f(s) for s in SIDES
-                                           for f in (joint_topic, ft_topic, contact_topic, admittance_topic)]
+    per_side = (joint_states_topic, wrench_topic, contact_wrench_topic, state_topic)
+    topics = [PLAN_TOPIC, OBJECT_POSE_TOPIC] + [f(s) for s in SIDES for f in per_side]
     b = read_bag(bag, topics)
     rec_plan = b.messages.get(PLAN_TOPIC, [])
     t0_ns = None
@@ -135,25 +125,25 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
     else:
         source = "--plan"
     if t0_ns is None:
-        starts = [_stamp_ns(m) or t for s in SIDES for t, m in b.messages.get(admittance_topic(s), [])
+        starts = [_stamp_ns(m) or t for s in SIDES for t, m in b.messages.get(state_topic(s), [])
                   if m.state_name == "EXECUTING"]
         firsts = [recs[0][0] for recs in b.messages.values() if recs]
         if not starts and not firsts:
             raise ConfigError("bag", f"{os.fspath(bag)} holds none of the topics analyze reads ({', '.join(topics)})")
         t0_ns = min(starts) if starts else min(firsts)
     data = RunData(plan=plan, plan_source=source, recovered=b.recovered)
-    if recs := b.messages.get(OBJECT_TOPIC):
+    if recs := b.messages.get(OBJECT_POSE_TOPIC):
         data.object_pose = (_times(recs, t0_ns), np.array([_pose_matrix(m.pose) for _, m in recs]))
     for s in SIDES:
-        if recs := b.messages.get(joint_topic(s)):
+        if recs := b.messages.get(joint_states_topic(s)):
             data.joints[s] = _joint_arrays(recs, s, t0_ns)
-        if recs := b.messages.get(contact_topic(s)):
+        if recs := b.messages.get(contact_wrench_topic(s)):
             data.contact[s] = (_times(recs, t0_ns),
                                np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
-        if recs := b.messages.get(ft_topic(s)):
+        if recs := b.messages.get(wrench_topic(s)):
             data.ft[s] = (_times(recs, t0_ns),
                           np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
-        for t, m in b.messages.get(admittance_topic(s), []):
+        for t, m in b.messages.get(state_topic(s), []):
             ts = ((_stamp_ns(m) or t) - t0_ns) * 1e-9
             data.states.append((ts, s, str(m.state_name), str(m.reason), float(m.friction_ratio),
                                 bool(m.slip_detected)))
@@ -197,13 +187,13 @@ def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, s
     if side in data.contact:
         t, w0 = data.contact[side]
         f0 = w0[:, :3]
-        src = contact_topic(side)
+        src = contact_wrench_topic(side)
     elif side in data.ft and side in data.joints:
         t, w = data.ft[side]
         tp, Tp = palm_poses(data, side)
         R0p = _sample_rotations(tp, Tp, t)
         f0 = -np.einsum("nij,nj->ni", R0p, w[:, :3])  # env-on-tool in the palm frame → palm-on-object in F_0
-        src = ft_topic(side)
+        src = wrench_topic(side)
     else:
         return None
     R0l = object_rotation(data, t) @ R_bl
@@ -307,7 +297,7 @@ class RunMetrics:
     fp_mode: str
     plan_source: str
     planned: PlanSummary
-    kinematics_source: str  # OBJECT_TOPIC or "plan"
+    kinematics_source: str  # OBJECT_POSE_TOPIC or "plan"
     rd_max: float  # m/s
     rdd_max: float  # m/s²
     omega_max: float  # rad/s
@@ -406,7 +396,7 @@ def compute_metrics(data: RunData) -> RunMetrics:
         k = object_kinematics(t, T)
         m = _motion_mask(k["t"], t_e)
         kin = {key: float(np.max(k[key][m])) for key in ("rd", "rdd", "omega", "omegad")}
-        kin_src = OBJECT_TOPIC
+        kin_src = OBJECT_POSE_TOPIC
     else:
         kin = {"rd": planned.rd_max, "rdd": planned.rdd_max, "omega": planned.omega_max, "omegad": planned.omegad_max}
         kin_src = "plan"

@@ -15,6 +15,7 @@ from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.scene import SIDES
+from dual_grasp.topics import CLOCK_TOPIC, OBJECT_POSE_TOPIC, command_topic, joint_states_topic, state_topic
 
 if TYPE_CHECKING:
     pass
@@ -53,7 +54,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
             clock[0] = max(clock[0], m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
 
         for s in SIDES:
-            node.create_subscription(AdmittanceState, f"/{s}/admittance/state", on_state, 10)
+            node.create_subscription(AdmittanceState, state_topic(s), on_state, 10)
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         client = node.create_client(PlanGrasp, PLAN_SERVICE)
@@ -68,9 +69,8 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                     raise DualGraspError(f"timed out after {timeout:.0f} s waiting for {what}")
                 ex.spin_once(timeout_sec=0.05)
 
-        recorded = ["/sim/object_pose", "/clock"] + [f"/{s}/{t}" for s in SIDES for t in
-                                                     ("joint_states", "forward_velocity_controller/commands",
-                                                      "admittance/state")]
+        recorded = [OBJECT_POSE_TOPIC, CLOCK_TOPIC] + [f(s) for s in SIDES
+                                                       for f in (joint_states_topic, command_topic, state_topic)]
         wait(lambda: client.service_is_ready() and all(node.count_subscribers(t) >= 1 for t in recorded),
              "the nodes and the recorder to connect", 60.0)
         t0 = time.perf_counter()
@@ -97,7 +97,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         res.sim_time = clock[0] - clock0
         if interrupted:  # controllers off, then zero velocity to both arms, recorded
             procs.stop(["admittance_left", "admittance_right"])
-            pubs = [node.create_publisher(Float64MultiArray, f"/{s}/forward_velocity_controller/commands", 10)
+            pubs = [node.create_publisher(Float64MultiArray, command_topic(s), 10)
                     for s in SIDES]
             for _ in range(5):
                 for p in pubs:

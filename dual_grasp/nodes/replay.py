@@ -21,6 +21,7 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from dual_grasp.errors import ConfigError
+from dual_grasp.nodes.interfaces import CLOCK_TOPIC
 from dual_grasp.nodes.recorder_node import message_class
 from dual_grasp.recording.bag import is_finalised, parse_qos_yaml
 
@@ -72,7 +73,7 @@ def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str]
             except McapError as exc:
                 raise ConfigError("bag", f"{os.fspath(bag)!r} is not a readable MCAP file ({exc})") from None
             channels = {cid: ch for cid, ch in summary.channels.items()
-                        if (topics is None or ch.topic in topics) and not (clock and ch.topic == "/clock")}
+                        if (topics is None or ch.topic in topics) and not (clock and ch.topic == CLOCK_TOPIC)}
             if topics is not None and (missing := set(topics) - {c.topic for c in channels.values()}):
                 raise ConfigError("--topics", f"not in the bag: {', '.join(sorted(missing))}")
             pubs = {}
@@ -82,7 +83,7 @@ def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str]
                 pubs[cid] = node.create_publisher(cls, ch.topic, qos)
                 counts[ch.topic] = 0
             clock_cls = message_class("rosgraph_msgs/msg/Clock") if clock else None
-            clock_pub = node.create_publisher(clock_cls, "/clock", 10) if clock_cls else None
+            clock_pub = node.create_publisher(clock_cls, CLOCK_TOPIC, 10) if clock_cls else None
             time.sleep(delay)
             wall0 = t_log0 = None
             last_clock = -1

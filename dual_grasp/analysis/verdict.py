@@ -70,16 +70,9 @@ def judge(m: RunMetrics) -> Verdict:
     if not aborts:
         checked.append("no controller abort" if m.transitions else "controller states not recorded")
 
-    true = {k: (q.true_slip_mm, q.true_slip_deg) for k, q in m.palms.items()
-            if q.true_slip_mm is not None and q.true_slip_deg is not None}
-    if true:
-        bad = [k for k, (mm, deg) in true.items() if mm > TRUE_SLIP_MM or deg > TRUE_SLIP_DEG]
-        mm, deg = (max(v[i] for v in true.values()) for i in (0, 1))
-        if bad:
-            failed.append(f"{_sides(bad)} slipped on the box, up to {mm:.1f} mm / {deg:.1f}° "
-                          f"(true slip, limit {TRUE_SLIP_MM:g} mm / {TRUE_SLIP_DEG:g}°)")
-        else:
-            checked.append(f"true slip {mm:.2f} mm / {deg:.2f}°")
+    true = {k: (q.true_slip_mm, q.true_slip_deg) for k, q in m.palms.items()}
+    _motion(true, (TRUE_SLIP_MM, TRUE_SLIP_DEG), "slipped on the box", "true slip", "true slip {:.2f} mm / {:.2f}°",
+            None, failed, checked)
 
     cone = {k: q for k, q in m.palms.items() if q.cone_run_s > CONE_RUN_S}
     if cone:
@@ -91,18 +84,30 @@ def judge(m: RunMetrics) -> Verdict:
     else:
         checked.append("friction cone not checked (no palm force recorded)")
 
-    palm = {k: (q.slip_mm, q.slip_deg) for k, q in m.palms.items() if q.slip_mm is not None and q.slip_deg is not None}
-    if palm:
-        bad = [k for k, (mm, deg) in palm.items() if mm > PALM_MOTION_MM or deg > PALM_MOTION_DEG]
-        mm, deg = (max(v[i] for v in palm.values()) for i in (0, 1))
-        if bad:
-            failed.append(f"{_sides(bad)} moved against the box, up to {mm:.1f} mm / {deg:.1f}° "
-                          f"(limit {PALM_MOTION_MM:g} mm / {PALM_MOTION_DEG:g}°)")
-        else:
-            checked.append(f"palm-to-box motion {mm:.1f} mm / {deg:.1f}° (pad deflection)")
-    else:
-        checked.append("palm-to-box motion not checked (no object pose recorded)")
+    palm = {k: (q.slip_mm, q.slip_deg) for k, q in m.palms.items()}
+    _motion(palm, (PALM_MOTION_MM, PALM_MOTION_DEG), "moved against the box", None,
+            "palm-to-box motion {:.1f} mm / {:.1f}° (pad deflection)",
+            "palm-to-box motion not checked (no object pose recorded)", failed, checked)
     return Verdict(False, failed) if failed else Verdict(True, checked)
+
+
+def _motion(values: dict[str, tuple[float | None, float | None]], limits: tuple[float, float], what: str,
+            kind: str | None, ok_text: str, missing: str | None, failed: list[str], checked: list[str]) -> None:
+    """One motion criterion: (mm, deg) per palm against ``limits``; appends to ``failed`` or ``checked``.
+
+    Palms without a value are left out; with none at all, ``missing`` (if given) is what was not checked."""
+    known = {k: (mm, deg) for k, (mm, deg) in values.items() if mm is not None and deg is not None}
+    if not known:
+        if missing is not None:
+            checked.append(missing)
+        return
+    bad = [k for k, (mm, deg) in known.items() if mm > limits[0] or deg > limits[1]]
+    mm, deg = (max(v[i] for v in known.values()) for i in (0, 1))
+    if bad:
+        limit = f"{kind + ', ' if kind else ''}limit {limits[0]:g} mm / {limits[1]:g}°"
+        failed.append(f"{_sides(bad)} {what}, up to {mm:.1f} mm / {deg:.1f}° ({limit})")
+    else:
+        checked.append(ok_text.format(mm, deg))
 
 
 def _sides(sides: list[str]) -> str:

@@ -11,21 +11,12 @@ import time
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING
 
+from dual_grasp import topics
 from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
 from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.control.gains import load_gains
 from dual_grasp.model.scene import SIDES
-from dual_grasp.topics import (
-    CLOCK_TOPIC,
-    OBJECT_POSE_TOPIC,
-    PLAN_TOPIC,
-    command_topic,
-    contact_wrench_topic,
-    joint_states_topic,
-    state_topic,
-    wrench_topic,
-)
 
 if TYPE_CHECKING:
     from dual_grasp.sim.render import QposFrames
@@ -103,15 +94,15 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
         drain(ex, rec)
         res.recorded = rec.close()
         # the readings' topics (the /clock at t = 0 that the node sends on start-up predates the recorder)
-        res.published = {CLOCK_TOPIC: hw.published, OBJECT_POSE_TOPIC: hw.published}
+        res.published = {topics.CLOCK_TOPIC: hw.published, topics.OBJECT_POSE_TOPIC: hw.published}
         for s in SIDES:
-            res.published[contact_wrench_topic(s)] = hw.published
-            for topic in (joint_states_topic(s), wrench_topic(s)):
+            res.published[topics.contact_wrench_topic(s)] = hw.published
+            for topic in (topics.joint_states_topic(s), topics.wrench_topic(s)):
                 res.published[topic] = hw.published + hw.resent
         for c in ctrls:
-            res.published[command_topic(c.side)] = c.commands_published
-            res.published[state_topic(c.side)] = c.states_published
-        res.published[PLAN_TOPIC] = 1
+            res.published[topics.command_topic(c.side)] = c.commands_published
+            res.published[topics.state_topic(c.side)] = c.states_published
+        res.published[topics.PLAN_TOPIC] = 1
         if interrupted:
             raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
         # release the grasp (not recorded: the box is let go)

@@ -20,7 +20,6 @@ _ENCAP_LE = b"\x00\x01\x00\x00"
 _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
 _F6 = struct.Struct("<6d")
-_F7 = struct.Struct("<7d")
 
 
 class _Writer:
@@ -109,21 +108,32 @@ def split_ns(t_ns: int) -> tuple[int, int]:
     return t_ns // 1_000_000_000, t_ns % 1_000_000_000
 
 
-class WrenchStampedCodec:
+class _StampedDoublesCodec:
+    """A stamped message with a fixed frame_id followed by ``n`` float64 (WrenchStamped: 6, PoseStamped: 7)."""
+
+    def __init__(self, frame_id: str, n: int) -> None:
+        w = _Writer()
+        self._t = w.header(frame_id)
+        self._at = w.doubles(n, prefixed=False)
+        self._tmpl = bytes(w.buf)
+        self._values = struct.Struct(f"<{n}d")
+
+    def _encode(self, sec: int, nanosec: int, values: Sequence[float]) -> bytes:
+        b = bytearray(self._tmpl)
+        _STAMP.pack_into(b, self._t, sec, nanosec)
+        self._values.pack_into(b, self._at, *values)
+        return bytes(b)
+
+
+class WrenchStampedCodec(_StampedDoublesCodec):
     """geometry_msgs/WrenchStamped with a fixed frame_id: ``encode(sec, nsec, w6) -> bytes``."""
 
     def __init__(self, frame_id: str) -> None:
-        w = _Writer()
-        self._t = w.header(frame_id)
-        self._w = w.doubles(6, prefixed=False)
-        self._tmpl = bytes(w.buf)
+        super().__init__(frame_id, 6)
 
     def encode(self, sec: int, nanosec: int, wrench: Sequence[float]) -> bytes:
         """[fx, fy, fz, tx, ty, tz] at the stamp (sec, nanosec)."""
-        b = bytearray(self._tmpl)
-        _STAMP.pack_into(b, self._t, sec, nanosec)
-        _F6.pack_into(b, self._w, *wrench)
-        return bytes(b)
+        return self._encode(sec, nanosec, wrench)
 
 
 def decode_wrench_stamped(data: bytes) -> tuple[int, tuple[float, ...]]:
@@ -169,31 +179,20 @@ def decode_joint_state(data: bytes) -> tuple[int, tuple[str, ...], tuple[float, 
     return stamp_ns(sec, nsec), names, r.doubles()
 
 
-class PoseStampedCodec:
+class PoseStampedCodec(_StampedDoublesCodec):
     """geometry_msgs/PoseStamped with a fixed frame_id."""
 
     def __init__(self, frame_id: str) -> None:
-        w = _Writer()
-        self._t = w.header(frame_id)
-        self._p = w.doubles(7, prefixed=False)
-        self._tmpl = bytes(w.buf)
+        super().__init__(frame_id, 7)
 
     def encode(self, sec: int, nanosec: int, position: Sequence[float], quat_xyzw: Sequence[float]) -> bytes:
         """Position (m) and orientation quaternion (x, y, z, w)."""
-        b = bytearray(self._tmpl)
-        _STAMP.pack_into(b, self._t, sec, nanosec)
-        _F7.pack_into(b, self._p, *position, *quat_xyzw)
-        return bytes(b)
+        return self._encode(sec, nanosec, (*position, *quat_xyzw))
 
 
 def encode_clock(sec: int, nanosec: int) -> bytes:
     """rosgraph_msgs/Clock."""
     return _ENCAP_LE + _STAMP.pack(sec, nanosec)
-
-
-def decode_clock(data: bytes) -> int:
-    """Time (ns) of a serialized rosgraph_msgs/Clock."""
-    return stamp_ns(*_STAMP.unpack_from(data, 4))
 
 
 def encode_float64_array(values: Sequence[float]) -> bytes:

@@ -180,15 +180,8 @@ def _fill_per_sample(msg: GraspPlan, plan: Plan, stamp: Time) -> None:
 
 
 def msg_to_plan(msg: GraspPlan) -> Plan:
-    """Translate a GraspPlan message back into a validated plan (:func:`dual_grasp.recording.plan_msg.plan_from_msg`).
-
-    Raises
-    ------
-    ConfigError
-        Naming the GraspPlan field that is malformed: arrays of different lengths, a
-        flattened array whose length is not 3n, non-monotone or non-uniform time, NaN,
-        unknown fp_mode/friction_model, unparsable path_yaml/extras_json.
-    """
+    """A GraspPlan message as a validated plan; a ConfigError names the malformed field
+    (:func:`dual_grasp.recording.plan_msg.plan_from_msg`, shared with the analysis of recorded plans)."""
     return plan_from_msg(msg, Plan.from_dict, SCHEMA)
 
 

@@ -62,15 +62,8 @@ class Simulator:
     params : simulator settings.
     """
 
-    def __init__(
-        self,
-        scene: Scene,
-        dh: object,
-        box_pose: np.ndarray,
-        q_left: np.ndarray,
-        q_right: np.ndarray,
-        params: SimParams | None = None,
-    ) -> None:
+    def __init__(self, scene: Scene, dh: object, box_pose: np.ndarray, q_left: np.ndarray, q_right: np.ndarray,
+                 params: SimParams | None = None) -> None:
         self.scene = scene
         self.params = params or SimParams()
         self.xml = build_mjcf(scene, dh, np.asarray(box_pose, float), np.asarray(q_left, float),
@@ -161,26 +154,17 @@ class Simulator:
 
     def object_pose(self) -> np.ndarray:
         """(4, 4) ground-truth pose of F_b in F_0."""
-        T = np.eye(4)
-        T[:3, :3] = self.data.xmat[self._box_body].reshape(3, 3)
-        T[:3, 3] = self.data.xpos[self._box_body]
-        return T
+        return _pose(self.data.xmat[self._box_body], self.data.xpos[self._box_body])
 
     def palm_pose(self, side: str) -> np.ndarray:
         """(4, 4) pose of the rigid palm frame (F/T site, tool centre point) in F_0."""
         i = self._ft_site[side]
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[i].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[i]
-        return T
+        return _pose(self.data.site_xmat[i], self.data.site_xpos[i])
 
     def pad_pose(self, side: str) -> np.ndarray:
         """(4, 4) pose of the pad's contact face (after the elastic deflection) in F_0."""
         i = self._contact_site[side]
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[i].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[i]
-        return T
+        return _pose(self.data.site_xmat[i], self.data.site_xpos[i])
 
     def slip(self, side: str) -> tuple[float, float]:
         """True slip of one contact since :meth:`release_support`: (m, rad).
@@ -234,3 +218,11 @@ class Simulator:
             wrench[3:] += sign * t
             point = c.pos.copy()
         return wrench, point
+
+
+def _pose(xmat: np.ndarray, xpos: np.ndarray) -> np.ndarray:
+    """(4, 4) pose from MuJoCo's flat (9,) rotation and (3,) position."""
+    T = np.eye(4)
+    T[:3, :3] = xmat.reshape(3, 3)
+    T[:3, 3] = xpos
+    return T

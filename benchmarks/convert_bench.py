@@ -1,4 +1,4 @@
-"""Plan ⇄ GraspPlan conversion and CDR serialization speed (issue 2).
+"""Plan ⇄ GraspPlan conversion and CDR serialization speed.
 
 Plans 6d1 (N = 24) sampled at 1 ms, i.e. ~4000 samples (a 4 ms plan of 16 s), then times
 ``plan_to_msg``, ``msg_to_plan``, ``serialize_message`` and ``deserialize_message``

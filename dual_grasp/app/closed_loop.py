@@ -1,8 +1,8 @@
 """Closed loop without ROS: both admittance controllers and the simulator in lockstep (2 ms).
 
 ``run_closed_loop(plan, scene)`` runs pre-squeeze (support under the box), releases the support
-at s = 0, executes the plan, holds, and returns time series plus the acceptance metrics of
-issue 5: true slip (contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
+at s = 0, executes the plan, holds, and returns time series plus the acceptance metrics: true slip
+(contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
 ε_max / ε_med (eqs 36-38), the friction cone with the true μ at every sample and the coupled
 (limit-surface) friction ratio.
 """

@@ -1,4 +1,4 @@
-"""The plan: one result type, one JSON writer (schema ``dual_grasp.plan/1``, DESIGN.md).
+"""The plan: one result type, one JSON writer (schema ``dual_grasp.plan/1``, docs/design.md).
 
 A :class:`Plan` is what the planner returns and what the controllers execute: the optimal
 motion law and squeeze sampled on a uniform time grid (at most 4 ms), with everything a

@@ -1,6 +1,6 @@
 """The scene: box, palms, friction, limits, weights and robot bases, loaded from one YAML file.
 
-Every value of DESIGN.md's "Conventions" lives here once. Each parameter is declared once, as a
+Every value of docs/design.md's "Conventions" lives here once. Each parameter is declared once, as a
 :class:`Param` in the metadata of its ``Scene`` field (YAML key, shape, unit, meaning, valid range
 and why); that declaration drives the YAML loader, the validation and the error texts.
 ``load_scene`` is the only reader; ``Scene.with_overrides`` is the only way to change a value
@@ -282,7 +282,7 @@ class Scene:
             raise ConfigError("with_overrides", str(exc)) from None
 
     def plan_params(self) -> dict[str, Any]:
-        """The ``params`` block of plan.json (DESIGN.md), plain Python types (eqs 1-16 parameters)."""
+        """The ``params`` block of plan.json (docs/design.md), plain Python types (eqs 1-16 parameters)."""
         return {
             "mass": self.mass, "inertia": self.inertia.tolist(), "mu": self.mu, "mu_star": self.mu_star,
             "contact_radius": self.contact_radius, "width": self.width, "e_x": self.e_x, "e_y": self.e_y,

@@ -96,7 +96,7 @@ def _trajectory_point(positions: list[float], velocities: list[float], sec: int,
 
 
 def joint_names(side: str) -> list[str]:
-    """UR joint names of one robot, prefixed ``<side>_`` (DESIGN.md, ROS interfaces)."""
+    """UR joint names of one robot, prefixed ``<side>_`` (docs/design.md, "ROS interfaces")."""
     return [f"{side}_{name}" for name in UR10E_JOINT_NAMES]
 
 

@@ -109,7 +109,7 @@ def main() -> None:
           " grid + free-switching-time refinement; 'c/w' = cold/warm solve time; 'unif.' = objective before"
           " refinement; 'worst' = worst constraint ratio on the 4 ms grid; 'jrows' = share of the joint-speed"
           " rows the screening keeps\n")
-    head = (f"{'motion':<6}{'mode':<9}{'iter':>5}{'build':>7}{'bound':>7}{'solve':>7}{'cold':>7}{'c/w':>6}"
+    head = (f"{'motion':<7}{'mode':<9}{'iter':>5}{'build':>7}{'bound':>7}{'solve':>7}{'cold':>7}{'c/w':>6}"
             f"{'t_e':>7}{'fp0':>6}{'fpmax':>6}{'fpmed':>6}{'te/tlb':>7}{'worst':>7}{'obj':>9}{'unif.':>9}"
             f"{'jrows':>6}")  # fmt: skip
     if not args.no_plain:
@@ -119,7 +119,7 @@ def main() -> None:
         for mode in MODES:
             r = bench(motion, mode, args.repeat, not args.no_plain, args.friction)
             sm = r["summary"]
-            line = (f"{motion:<6}{mode:<9}{r['iter']:>5}{r['build']:7.2f}{r['bound']:7.2f}{r['solve']:7.2f}"
+            line = (f"{motion:<7}{mode:<9}{r['iter']:>5}{r['build']:7.2f}{r['bound']:7.2f}{r['solve']:7.2f}"
                     f"{r['cold']:7.2f}{r['cold'] / r['solve']:6.2f}{sm.t_e:7.3f}{sm.fp_0:6.1f}{sm.fp_max:6.1f}"
                     f"{sm.fp_med:6.1f}{sm.t_ratio:7.3f}{r['worst']:7.3f}{r['obj']:9.2f}"
                     f"{r['uniform_obj']:9.2f}{r['rows']:6.2f}")  # fmt: skip

@@ -161,7 +161,8 @@ def plan_grasp(
     prob = prepare(scene, path, mode, opts)
     setup, coeffs, constraints, model = prob.setup, prob.coeffs, prob.constraints, prob.model
     n = setup.intervals
-    say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; path table of {coeffs.s.size} points ready")
+    say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; constraint coefficients tabulated at "
+        f"{coeffs.s.size} values of s")
     bound = convex_bound(coeffs, constraints)
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
     if opts.warm_start:

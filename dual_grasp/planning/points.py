@@ -24,8 +24,7 @@ def clamp(s: ca.SX) -> ca.SX:
 
 
 def point_intervals(n: int, interior: int) -> np.ndarray:
-    """(n_points,) the interval each check point belongs to: nodes 0..N (node N to the last interval), then
-    ``interior`` points per interval."""
+    """(n_points,) the interval of each check point: nodes 0..N (N in the last interval), then the interiors."""
     return np.r_[np.minimum(np.arange(n + 1), n - 1), np.repeat(np.arange(n), interior)]
 
 

@@ -1,4 +1,4 @@
-"""Closed-loop benchmark (issue 5): controller step time, simulator speed, acceptance table.
+"""Closed-loop benchmark: controller step time, simulator speed, acceptance table.
 
 Prints the machine, the admittance-controller step median/p99 (targets ≤ 0.2 / 0.5 ms), simulator
 steps per second, and for the four paper motions × two f_p modes (plans from the planner with the

@@ -1,5 +1,6 @@
 # Admittance controller of one UR10e (paper §4, eqs 31-34). Loaded by dual_grasp.control.load_gains().
-# Every key is required; unknown keys are errors. SI units.
+# Every key is required; unknown keys are errors. SI units. Each key's type and range is declared in
+# dual_grasp/control/gains.py (GAINS): masses, times and thresholds > 0, damping and stiffness >= 0.
 
 translational:                    # eq 31a, in the palm frame F_j (x, y tangential, z = palm normal)
   M: [200.0, 200.0, 50.0]         # kg, virtual mass M_t (eq 33a)

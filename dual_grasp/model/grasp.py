@@ -35,6 +35,9 @@ def skew(v: ArrayLike) -> np.ndarray:
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise a × b for (n, 3) arrays, as in eq 1b (np.cross has a large per-call overhead)."""
+    if a.ndim == 1 and b.ndim == 1:  # one vector (the 500 Hz controller): Python floats, ~2 µs instead of ~6.5
+        (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))

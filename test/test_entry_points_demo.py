@@ -99,7 +99,7 @@ def test_demo_realtime_processes_holds_the_box(tmp_path):
     palms stayed on the box (palm-to-box motion below the 5 mm / 5° the pads' deflection cannot explain)."""
     out = tmp_path / "rt"
     r = _demo(out, "--realtime", "--processes")
-    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert m["aborts"] == 0
     assert set(m["palms"]) == {"left", "right"}

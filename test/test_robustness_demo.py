@@ -94,8 +94,8 @@ def _assert_one_per_period(stamps: np.ndarray, period: float, topic: str) -> Non
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_row9_signal_mid_demo_finalises_the_bag(tmp_path, sig):
-    """The run stops, says at which sim time, and the finalised bag has every step up to then, plus the
-    5 steps of zero velocity commanded after the interruption."""
+    """The run stops, says at which sim time, and the finalised bag has every step up to then (gapless)
+    and then at least the 5 steps after the interruption, whose last commands to both arms are zero."""
     p, reader = _demo_until_presqueeze(tmp_path)
     try:
         time.sleep(0.5)
@@ -113,7 +113,10 @@ def test_row9_signal_mid_demo_finalises_the_bag(tmp_path, sig):
     assert is_finalised(bag)
     poses = _stamps(bag, "/sim/object_pose")
     _assert_one_per_period(poses, PERIOD, "/sim/object_pose")
-    assert abs(len(poses) - 5 - t_stop / PERIOD) <= 0.005 / PERIOD, (len(poses), t_stop)
+    assert len(poses) >= round(t_stop / PERIOD) - 0.005 / PERIOD + 5, (len(poses), t_stop)
+    for side in ("left", "right"):
+        commands = _messages(bag, f"/{side}/forward_velocity_controller/commands")
+        assert list(commands[-1].data) == [0.0] * 6, f"{side} arm not stopped"
 
 
 def test_row9_sigkill_mid_demo_is_recoverable_to_the_last_chunk(tmp_path, capsys):

@@ -70,9 +70,11 @@ def test_plan_writes_the_plan_it_reports(plans):
     """Exit 0; stdout names the file it wrote and prints the Table 1/2 row of that plan."""
     res, plan = plans["default"]
     assert "wrote " in res.stdout and "default.json" in res.stdout
-    row = next(line for line in res.stdout.splitlines() if line.startswith("3d1 "))
-    assert row.split()[1:3] == ["variable", "limit_surface"]
-    assert float(row.split()[7]) == pytest.approx(plan["t_e"], abs=0.005)  # t_e column, 2 decimals
+    lines = res.stdout.splitlines()
+    header = next(line.split() for line in lines if line.startswith("motion "))
+    row = next(line.split() for line in lines if line.startswith("3d1 "))
+    assert row[1:3] == ["variable", "limit_surface"]
+    assert float(row[header.index("t_e")]) == pytest.approx(plan["t_e"], abs=0.005)  # 2 decimals
     assert plan["solver"]["success"] and plan["solver"]["intervals"] == N
     assert plan["params"]["friction_model"] == "limit_surface"
     assert (plan["params"]["k1"], plan["params"]["k2"]) == (10.0, 0.01)  # the shipped scene's weights

@@ -63,7 +63,7 @@ def test_a_parameter_of_the_wrong_type_is_one_line_and_exit_2():
                           capture_output=True, text=True, timeout=60, env=os.environ.copy())
     lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
     assert proc.returncode == 2 and len(lines) == 1, lines
-    assert "cpu_dma_latency" in lines[0] and "expecting type 'INTEGER'" in lines[0], lines
+    assert "cpu_dma_latency" in lines[0] and "must be an integer (>= -1 µs), got 1.5" in lines[0], lines
 
 
 def _rig(mode: str):

@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import rclpy
+import rclpy.node
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from rclpy.duration import Duration
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from dual_grasp.errors import ConfigError
@@ -40,6 +42,14 @@ def publisher_qos(offered_yaml: str) -> QoSProfile:
                       durability=_DURABILITY.get(o.durability, DurabilityPolicy.VOLATILE))
 
 
+def _wait_for_matching(node: rclpy.node.Node, pubs: Iterable[Publisher], delay: float, limit: float = 5.0) -> None:
+    time.sleep(delay)
+    end = time.monotonic() + limit
+    while time.monotonic() < end and any(p.get_subscription_count() < node.count_subscribers(p.topic_name)
+                                         for p in pubs):
+        time.sleep(0.02)
+
+
 def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str] | None = None,
            clock: bool = False, delay: float = 0.5) -> dict[str, int]:
     """Republish a bag; returns the messages published per topic.
@@ -50,7 +60,9 @@ def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str]
     rate : playback speed factor (> 0).
     topics : only these topics (None = all).
     clock : also publish ``/clock`` (rosgraph_msgs/Clock) from the log times.
-    delay : s to wait after creating the publishers, so subscribers are matched before the first message.
+    delay : s given to discovery after the publishers are created; then, up to 5 s more, until every
+        subscriber the graph shows for a topic is matched to its publisher (on a loaded machine discovery
+        and matching can take longer than a fixed wait, and a first latched message would be missed).
     """
     if not rate > 0:
         raise ConfigError("--rate", f"must be > 0, got {rate}")
@@ -84,7 +96,7 @@ def replay(bag: str | os.PathLike[str], rate: float = 1.0, topics: Sequence[str]
                 counts[ch.topic] = 0
             clock_cls = message_class("rosgraph_msgs/msg/Clock") if clock else None
             clock_pub = node.create_publisher(clock_cls, CLOCK_TOPIC, 10) if clock_cls else None
-            time.sleep(delay)
+            _wait_for_matching(node, pubs.values(), delay)
             wall0 = t_log0 = None
             last_clock = -1
             for _, channel, msg in reader.iter_messages(topics=[c.topic for c in channels.values()],

@@ -19,6 +19,7 @@ records into a new, finalised file.
 from __future__ import annotations
 
 import os
+import struct
 import threading
 import time
 from collections.abc import Iterable, Iterator
@@ -322,6 +323,9 @@ class _Sink:
         os.close(self._fd)
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"  # first and last 8 bytes of every MCAP file
+
+
 def iter_complete_records(file: str | os.PathLike[str]) -> Iterator[Schema | Channel | Message | Metadata]:
     """Schemas, channels, messages and metadata of a possibly truncated MCAP file, in file order.
 
@@ -336,7 +340,7 @@ def iter_complete_records(file: str | os.PathLike[str]) -> Iterator[Schema | Cha
                 rec = next(it)
             except StopIteration:
                 return
-            except (McapError, EOFError, ValueError, KeyError, OSError):
+            except (McapError, EOFError, ValueError, KeyError, OSError, struct.error):
                 return  # truncated tail (partial chunk or record)
             if isinstance(rec, Schema | Channel | Message | Metadata):
                 yield rec
@@ -350,7 +354,7 @@ def is_finalised(file: str | os.PathLike[str]) -> bool:
             tail = fh.read()
     except OSError:
         return False
-    return tail[-8:] == b"\x89MCAP0\r\n" and tail[0] == 0x02
+    return tail[-8:] == MCAP_MAGIC and tail[0] == 0x02
 
 
 def recover(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> dict[str, int]:
@@ -361,6 +365,10 @@ def recover(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> dict[st
     """
     if not os.path.isfile(src):
         raise ConfigError("bag", f"{os.fspath(src)!r} does not exist")
+    with open(src, "rb") as fh:
+        if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:  # before the output is created: nothing is written
+            raise ConfigError("bag", f"{os.fspath(src)} is not an MCAP file (no MCAP magic at its start); give the "
+                                     "run.mcap a recorder wrote")
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     with BagWriter(dst) as out:

@@ -20,6 +20,25 @@ if TYPE_CHECKING:
     from dual_grasp.analysis.verdict import Verdict
 
 
+def _add_fidelity_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fidelity", choices=("ur10e", "ideal"), default="ur10e",
+                   help="fake hardware: two UR10e under two UR drivers (default), or ideal (one clock, perfect "
+                        "sensors, instant actuators)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the fidelity profile's random draws (default 0)")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND:SIDE[@T][+DURATION]",
+                   help="inject a fault (repeatable; docs/fidelity.md), e.g. stall:left@1.0+80ms")
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {v}")
+    return v
+
+
 def _add_plan_args(p: argparse.ArgumentParser) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--motion", help="a shipped path (config/paths/NAME.yaml), e.g. 6d1")
@@ -101,7 +120,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
     if not args.hold >= 0:
         raise ConfigError("--hold", f"must be >= 0 s, got {args.hold}")
-    out = simulate(args.plan, args.scene, args.hold, args.out)
+    out = simulate(args.plan, args.scene, args.hold, args.out, args.fidelity, args.seed, args.fault)
     print(f"wrote {out.report}, metrics.json, summary.txt" + "".join(f"\n  {p.name}" for p in out.plots))
     print(out.summary)
     return _verdict_code(out.verdict)
@@ -144,7 +163,8 @@ def _demo(args: argparse.Namespace) -> int:
 
     opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
                        fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,
-                       intervals=args.intervals, video=args.video)
+                       intervals=args.intervals, video=args.video, fidelity=args.fidelity, seed=args.seed,
+                       faults=tuple(args.fault))
     try:
         res = run_demo(opts)
     except DemoInterrupted as exc:
@@ -172,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scene", type=FsPath, help="scene YAML the plan was made for (default: the shipped one)")
     p.add_argument("--hold", type=float, default=1.0, help="s of hold after s = 1 (default 1)")
     p.add_argument("--out", type=FsPath, required=True, help="directory for report.md, metrics.json, summary.txt, PNGs")
+    _add_fidelity_args(p)
     p.set_defaults(func=_simulate)
     p = sub.add_parser("analyze", help="report.md and plots of a recorded run (paper §5.3, Tables 1-3, Figs 12, 14-19)")
     p.add_argument("bag", type=FsPath, help="run.mcap written by recorder_node")
@@ -196,6 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="wall-clock paced simulator (default: lockstep)")
     p.add_argument("--processes", action="store_true", help="each node as its own process over DDS")
     p.add_argument("--video", action="store_true", help="also render the run offscreen to run.mp4 (one process only)")
+    _add_fidelity_args(p)
     p.set_defaults(func=_demo)
     p = sub.add_parser("request", help="ask a running planner_node for a plan (/planner/plan_grasp), like "
                                         "ros2 service call")

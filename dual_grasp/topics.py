@@ -37,3 +37,28 @@ def state_topic(side: str) -> str:
 def contact_wrench_topic(side: str) -> str:
     """geometry_msgs/WrenchStamped: the palm's total wrench on the box, F_0, about the contact centre (truth)."""
     return f"/sim/{side}/contact_wrench"
+
+
+def pad_pose_topic(side: str) -> str:
+    """geometry_msgs/PoseStamped: the pad's contact face in F_0 (truth; true slip without the pad's deflection)."""
+    return f"/sim/{side}/pad_pose"
+
+
+def program_running_topic(side: str) -> str:
+    """std_msgs/Bool, transient local: the external-control program is running (io_and_status_controller)."""
+    return f"/{side}/io_and_status_controller/robot_program_running"
+
+
+def speed_scaling_topic(side: str) -> str:
+    """std_msgs/Float64: the speed scaling in use, 1.0 = 100 % (speed_scaling_state_broadcaster)."""
+    return f"/{side}/speed_scaling_state_broadcaster/speed_scaling"
+
+
+DRIVER_SERVICES = {"zero_ftsensor": "io_and_status_controller/zero_ftsensor",
+                   "hand_back_control": "io_and_status_controller/hand_back_control",
+                   "stop": "dashboard_client/stop", "play": "dashboard_client/play"}
+
+
+def driver_service(side: str, name: str) -> str:
+    """std_srvs/Trigger services of one arm's driver, by short name (a key of :data:`DRIVER_SERVICES`)."""
+    return f"/{side}/{DRIVER_SERVICES[name]}"

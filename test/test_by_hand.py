@@ -94,7 +94,7 @@ def test_the_recipe_runs_a_grasp_and_every_node_stops_cleanly(tmp_path: Path, gr
     left = (tmp_path / "left.log").read_text()
     phases = [ph for ph in ("IDLE at", "PRESQUEEZE at", "EXECUTING at", "HOLDING at") if ph in left]
     assert phases == ["IDLE at", "PRESQUEEZE at", "EXECUTING at", "HOLDING at"], left
-    assert left.index("PRESQUEEZE at t = 0.500 s") < left.index("EXECUTING at t = 3.500 s"), left
+    assert left.index("PRESQUEEZE at t = 0.50") < left.index("EXECUTING at t = 3.50"), left  # stamps of the arm's clock
     assert "zero velocity commanded" in left.splitlines()[-1]
     assert "wrote runs/by_hand/run.mcap" in (tmp_path / "recorder.log").read_text()
     analyze = subprocess.run([str(BIN / "dual-grasp"), "analyze", "runs/by_hand/run.mcap", "--out", "runs/by_hand"],

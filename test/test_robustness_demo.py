@@ -1,4 +1,4 @@
-"""Robustness row 9 (issue 7, docs/robustness.md): ``dual-grasp demo`` killed mid-run.
+"""Robustness row 9 (docs/robustness.md): ``dual-grasp demo`` killed mid-run.
 
 SIGINT (Ctrl-C) and SIGTERM must stop the run and finalise the MCAP, and after SIGKILL the file must
 be readable up to its last complete chunk with ``dual-grasp recover``.
@@ -56,7 +56,9 @@ class StderrLines:
 
 
 def _demo_until_presqueeze(out: Path) -> tuple[subprocess.Popen, StderrLines]:
-    cmd = [sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", "3d1", "--intervals", "12", "--out", str(out)]
+    # the ideal profile: readings stamped with the sim time, so the counts below can be taken per 2 ms step
+    cmd = [sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", "3d1", "--intervals", "12",
+           "--fidelity", "ideal", "--out", str(out)]
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     err = StderrLines(p)
     # progress lines (not a terminal: one per 10 %)

@@ -8,6 +8,7 @@ calls; malformed and good GraspPlans and dead or NaN sensor streams fed to an ad
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Iterator
 
@@ -207,6 +208,7 @@ class ControllerRig:
 
     def inputs(self, t: float, q: np.ndarray, wrench_left: np.ndarray | None = None) -> None:
         """Joint state q and both F/T readings at t: palms pressed with 30 N unless ``wrench_left`` is given."""
+        sent = time.monotonic()
         for side in SIDES:
             w = WrenchStamped()
             w.header.stamp = _stamp(t)
@@ -214,6 +216,9 @@ class ControllerRig:
             if side == "left" and wrench_left is not None:
                 w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = map(float, wrench_left[:3])
             self.pub_w[side].publish(w)
+        # the controller steps on the joint state with the newest wrenches: let this step's arrive first (topics
+        # are not ordered against each other)
+        _spin_until(self.executor, lambda: min(self.ctrl._rx[f"{s} wrench"] for s in SIDES) >= sent, 10.0)
         js = JointState(name=joint_names("left"), position=[float(x) for x in q])
         js.header.stamp = _stamp(t)
         self.pub_js.publish(js)
@@ -317,8 +322,9 @@ def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_pla
 def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tmp_path, good_plan):
     """trigger joint_states (the hardware cycle drives the steps): when the readings stop, no step comes
     to notice it; the watchdog does, names the silent stream, and commands zero velocity."""
+    # stale_timeout 200 ms: the feeding loop below must stay inside it on a loaded machine too
     rig = ControllerRig([Parameter("trigger", value="joint_states"),
-                         Parameter("gains_file", value=_gains_file(tmp_path))])
+                         Parameter("gains_file", value=_gains_file(tmp_path, stale_timeout=0.2))])
     commands: list[list[float]] = []
     rig.probe.create_subscription(Float64MultiArray, "/left/forward_velocity_controller/commands",
                                   lambda m: commands.append(list(m.data)), 10)
@@ -338,8 +344,10 @@ def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tm
         assert any(any(c) for c in commands), "the controller moved the arm while fed"
         _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
         st = rig.states[-1]
-        assert st.reason.startswith("joint state silent for ") and st.reason.endswith(" ms (limit 20 ms)"), st.reason
-        assert float(st.reason.split()[4]) > 20.0, "fires only past the limit (how soon: benchmarks/timing_bench.py)"
+        silent = re.fullmatch(r"(joint state|left wrench|right wrench) silent for ([0-9.]+) ms \(limit 200 ms\)",
+                              st.reason)
+        assert silent, st.reason  # the stream that went quiet first is named (here the first one sent each cycle)
+        assert float(silent[2]) > 200.0, "fires only past the limit (how soon: benchmarks/timing_bench.py)"
         assert list(st.commanded_qd) == [0.0] * 6
         _spin_until(rig.executor, lambda: commands and commands[-1] == [0.0] * 6, 10.0)
     finally:

@@ -67,7 +67,7 @@ def test_a_parameter_of_the_wrong_type_is_one_line_and_exit_2():
 
 
 def _rig(mode: str):
-    hw = FakeHardwareNode([Parameter("mode", value=mode)])
+    hw = FakeHardwareNode([Parameter("mode", value=mode), Parameter("fidelity", value="ideal")])  # stamps = sim time
     probe = Node("realtime_probe")
     stamps: list[float] = []
     probe.create_subscription(JointState, "/left/joint_states",

@@ -15,6 +15,7 @@ from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.scene import SIDES
+from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.topics import CLOCK_TOPIC, OBJECT_POSE_TOPIC, command_topic, joint_states_topic, state_topic
 
 if TYPE_CHECKING:
@@ -84,9 +85,15 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         # time stands at the planner's stamping until the plan arrives
         t0, clock0 = time.perf_counter(), time.time() if opts.realtime else t_zero
         interrupted = False
+        kills = [(f.t, f.side) for f in FaultSchedule.from_specs(list(opts.faults)).faults if f.kind == "kill"]
         try:
             def progressed() -> bool:
                 bar.update(clock[0], phase(clock[0], t_start, plan.t_e))
+                for t_kill, side in [k for k in kills if clock[0] - t_start >= k[0]]:
+                    kills.remove((t_kill, side))
+                    procs.kill(f"admittance_{side}")
+                    print(f"fault kill:{side}@{t_kill:g}: admittance_{side} killed (SIGKILL) at t = "
+                          f"{clock[0] - t_start:.3f} s", file=sys.stderr)
                 return clock[0] >= t_end
 
             wait(progressed, "the execution", 60.0 + 20.0 * t_end)

@@ -25,8 +25,10 @@ from dual_grasp.model.path import ObjectMotion, rot_xyz
 from dual_grasp.model.plan import SCHEMA, Plan
 from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
+from dual_grasp.sim.driver import DriverArm, FidelityProfile, fidelity_profile
+from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.mjcf import SimParams
-from dual_grasp.sim.simulator import Simulator
+from dual_grasp.sim.simulator import Readings, Simulator
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,11 @@ class ClosedLoopResult:
     metrics: dict[str, float]
 
 
+def _measure(arms: dict[str, DriverArm], sim: Simulator, r: Readings) -> dict[str, np.ndarray]:
+    """The F/T readings the drivers publish for the simulator's readings ``r``, (6,) per side."""
+    return {side: arm.wrench_reading(r.t, r.wrench[side], sim.palm_pose(side)[:3, :3]) for side, arm in arms.items()}
+
+
 def with_constant_fp(plan: Plan, f_p: float) -> Plan:
     """The same motion with the squeeze held at ``f_p`` (N): a control case that must slip at 8 N."""
     smp = plan.samples
@@ -96,6 +103,8 @@ def run_closed_loop(
     gains: AdmittanceGains | None = None,
     sim_params: SimParams | None = None,
     hold_time: float = 1.0,
+    profile: FidelityProfile | None = None,
+    faults: FaultSchedule | None = None,
 ) -> ClosedLoopResult:
     """Run pre-squeeze, execution and hold of ``plan`` with both controllers and the simulator.
 
@@ -106,6 +115,11 @@ def run_closed_loop(
     gains : admittance gains (default ``config/admittance.yaml``).
     sim_params : simulator settings.
     hold_time : s, hold after s = 1.
+    profile : how the robots and their drivers behave (default ``ideal``: perfect sensors, instant actuators);
+        ``ur10e``: the F/T sensor's errors and the command path of :class:`dual_grasp.sim.driver.DriverArm`.
+        The controllers zero the sensors (``zero_ftsensor``) before the pre-squeeze, as the nodes do.
+    faults : the fault schedule (``sign``, ``tare_fail``, ``protective_stop``, ``program_stop`` act here;
+        ``stall`` and ``kill`` need the ROS graph).
 
     Returns
     -------
@@ -121,6 +135,11 @@ def run_closed_loop(
     ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)
             for side in SIDES}
     dt = sim.dt
+    profile = profile or fidelity_profile("ideal")
+    faults = faults or FaultSchedule()
+    arms = {side: DriverArm(profile, side, scene.qd_hw_max, *sim.tool(side), scene.g_vec, dt,
+                            faults.wrench_sign(side), faults.tare_fail(side)) for side in SIDES}
+    s_prev = -math.inf
     t_e = float(smp.t[-1] - smp.t[0])
     steps = int(math.ceil((t_start + t_e + hold_time) / dt))
     t = np.empty(steps)
@@ -146,23 +165,38 @@ def run_closed_loop(
     w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(scene.mu, torsional_mu(scene.mu, scene.contact_radius))
     palm_ref: dict[str, np.ndarray] = {}
     readings = sim.readings()
+    measured = _measure(arms, sim, readings)
+    for arm in arms.values():  # the controllers' zero_ftsensor, palms at rest on the box before the pre-squeeze
+        arm.zero_ftsensor()
+    measured = _measure(arms, sim, readings)
     for k in range(steps):
         tk = sim.t
         qd = {}
+        for side, arm in arms.items():
+            for f in faults.due(side, s_prev, tk - t_start):
+                if f.kind == "protective_stop":
+                    arm.protective_stop(f"fault {f.spec}")
+                elif f.kind == "program_stop":
+                    arm.dashboard_stop()
+        s_prev = tk - t_start
         for j, side in enumerate(SIDES):
-            cmd = ctrl[side].step(tk, readings.q[side], readings.wrench["left"], readings.wrench["right"], dt)
-            qd[side] = cmd.qd
+            cmd = ctrl[side].step(tk, readings.q[side], measured["left"], measured["right"], dt)
+            arms[side].cmd(tk, cmd.qd)
+            qd[side] = arms[side].applied_qd(tk, dt)
             state[k, j] = int(cmd.state)
             if k == 0 or state[k - 1, j] != state[k, j]:
                 transitions.append((k, j, int(cmd.state), cmd.reason))
             if side == "left" and cmd.diagnostics is not None:
                 s[k] = cmd.diagnostics.s
                 f_p_est[k] = cmd.diagnostics.f_p_estimated
-        if sim.supported and tk >= t_start:
+        if sim.supported and tk >= t_start and sim.palms_squeeze():
             sim.release_support()
             T_b = sim.object_pose()
             palm_ref = {side: np.linalg.inv(T_b) @ sim.palm_pose(side) for side in SIDES}
         readings = sim.step(qd["left"], qd["right"])
+        for side, arm in arms.items():
+            arm.check_safety(readings.wrench[side][:3], readings.qd[side])
+        measured = _measure(arms, sim, readings)
         t[k] = readings.t
         T_b = readings.object_pose
         obj[k] = T_b[:3, 3]
@@ -173,7 +207,7 @@ def run_closed_loop(
         f_n_plan[k] = np.abs(plan_fn[i])
         for j, side in enumerate(SIDES):
             P = sim.palm_pose(side)
-            f0 = -(P[:3, :3] @ readings.wrench[side][:3])  # palm on object, F_0
+            f0 = -(P[:3, :3] @ measured[side][:3])  # palm on object as the F/T sensor reads it, F_0
             sign = 1.0 if side == "left" else -1.0
             f_n[k, j] = sign * float(R_0l[:, 2] @ f0)
             cw = readings.contact_wrench[side]

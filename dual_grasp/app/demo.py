@@ -59,6 +59,8 @@ from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.sim.driver import fidelity_profile
+from dual_grasp.sim.faults import FaultSchedule
 
 if TYPE_CHECKING:
     pass
@@ -90,6 +92,7 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
         # in one process the controllers and the recorder share the stepping thread: no RT priority or
         # polling there (they would starve it); in a process of its own the node's defaults apply
         "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene,
+                               "fidelity": opts.fidelity, "seed": int(opts.seed), "fault": ",".join(opts.faults),
                                **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
         # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
         # silence watchdog is for separate processes: the lockstep simulator waits for them, and in one
@@ -141,9 +144,14 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         raise ConfigError("--video", "is supported in one process only; drop --processes")
     start_delay = load_gains().presqueeze_time + START_MARGIN["realtime" if opts.realtime else "lockstep"]
     req = _plan_request(opts, start_delay)  # bad input ends here, before anything is written
+    fidelity_profile(opts.fidelity, opts.seed)
+    faults = FaultSchedule.from_specs(list(opts.faults))
+    if any(f.kind == "kill" for f in faults.faults) and not opts.processes:
+        raise ConfigError("--fault", "kill needs --processes (a controller of its own to kill)")
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
-    res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap")
+    res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap",
+                     fidelity=opts.fidelity, seed=opts.seed, faults=opts.faults)
     for stale in (res.bag, res.plan_file, opts.out / "run.mp4"):
         stale.unlink(missing_ok=True)
     params = write_params(opts, res.bag, start_delay)

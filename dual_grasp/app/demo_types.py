@@ -37,6 +37,9 @@ class DemoOptions:
     processes: bool = False
     hold: float = 0.5  # s after s = 1
     intervals: int = 0  # 0 = planner default
+    fidelity: str = "ur10e"  # the fake hardware's profile: "ur10e" | "ideal"
+    seed: int = 0  # the profile's random draws
+    faults: tuple[str, ...] = ()  # KIND:SIDE[@T][+DURATION] strings (docs/fidelity.md)
     video: bool = False  # also render run.mp4 (in one process only)
 
 
@@ -58,6 +61,9 @@ class DemoResult:
     published: dict[str, int] = field(default_factory=dict)  # in-process only
     recorded: dict[str, int] = field(default_factory=dict)
     video: VideoInfo | None = None
+    fidelity: str = "ur10e"  # what ran (DemoOptions'), for the summary
+    seed: int = 0
+    faults: tuple[str, ...] = ()
 
     @property
     def realtime_factor(self) -> float:

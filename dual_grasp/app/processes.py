@@ -31,6 +31,7 @@ class NodeProcesses:
         logdir.mkdir(parents=True, exist_ok=True)
         priorities = priorities or {}
         self.procs: dict[str, subprocess.Popen] = {}
+        self.killed: set[str] = set()
         self._logs = []
         for name, extra in (("recorder_node", []), ("fake_hardware_node", []),
                             ("admittance_left", ["-r", "__node:=admittance_left"]),
@@ -46,10 +47,15 @@ class NodeProcesses:
                                                 preexec_fn=fifo)  # noqa: PLW1509 - before any thread of ours
 
     def check(self) -> None:
-        """Raise if a node exited early."""
+        """Raise if a node exited early (one killed on purpose does not count)."""
         for name, p in self.procs.items():
-            if p.poll() is not None:
+            if p.poll() is not None and name not in self.killed:
                 raise DualGraspError(f"{name} exited with code {p.returncode} (see its log in the run directory)")
+
+    def kill(self, name: str) -> None:
+        """SIGKILL one node (the ``kill`` fault: a controller process that dies, its arm keeping its last command)."""
+        self.killed.add(name)
+        self.procs[name].kill()
 
     def stop(self, names: list[str], timeout: float = 20.0) -> None:
         """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``)."""

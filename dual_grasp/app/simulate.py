@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
@@ -17,6 +18,8 @@ from dual_grasp.control.admittance import State
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.sim.driver import FidelityProfile, fidelity_profile
+from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.simulator import SimulatorWarning
 
 
@@ -51,7 +54,8 @@ def closed_loop_run_data(res: ClosedLoopResult, plan: Plan) -> RunData:
     return data
 
 
-def simulate_summary(metrics: RunMetrics, res: ClosedLoopResult, plan: Plan, wall: float) -> str:
+def simulate_summary(metrics: RunMetrics, res: ClosedLoopResult, plan: Plan, wall: float,
+                     profile: FidelityProfile) -> str:
     """Verdict, then per palm ε (contact truth and F/T), slip and the friction cone, as fixed-width text.
 
     Slip and cone columns are the analysis's (``metrics``: the same window and ratio as report.md);
@@ -60,7 +64,8 @@ def simulate_summary(metrics: RunMetrics, res: ClosedLoopResult, plan: Plan, wal
     cl = res.metrics
     fmt = lambda x, f=".3f": "-" if x is None else format(x, f)  # noqa: E731
     lines = [f"simulate {plan.motion}: {plan.fp_mode} f_p, {plan.params.friction_model} friction model, "
-             f"t_e {res.t_e:.3f} s; {res.t[-1]:.2f} s simulated in {wall:.1f} s wall",
+             f"t_e {res.t_e:.3f} s; {res.t[-1]:.2f} s simulated in {wall:.1f} s wall; fidelity {profile.name}, "
+             f"seed {profile.seed}",
              str(judge(metrics)),
              "palm   eps_max %  eps_med %  (F/T: max  med)  slip mm  slip deg  palm-box mm  deg  "
              "max fT/(mu fN)  max coupled  at/outside cone"]
@@ -78,13 +83,17 @@ def simulate_summary(metrics: RunMetrics, res: ClosedLoopResult, plan: Plan, wal
     return "\n".join(lines)
 
 
-def simulate(plan_file: FsPath, scene_file: FsPath | None, hold: float, out: FsPath) -> SimulateOutput:
-    """Run ``plan_file`` in the closed loop for its scene (hold ``hold`` s after s = 1) and analyse it into ``out``."""
+def simulate(plan_file: FsPath, scene_file: FsPath | None, hold: float, out: FsPath, fidelity: str = "ur10e",
+             seed: int = 0, faults: Sequence[str] = ()) -> SimulateOutput:
+    """Run ``plan_file`` in the closed loop for its scene (hold ``hold`` s after s = 1) on the ``fidelity`` profile
+    with ``seed`` and the fault strings ``faults``, and analyse it into ``out``."""
+    profile = fidelity_profile(fidelity, seed)
+    schedule = FaultSchedule.from_specs(list(faults))
     plan = Plan.read_json(plan_file)
     scene = load_scene(scene_file)
     t0 = time.perf_counter()
     try:
-        res = run_closed_loop(plan, scene, hold_time=hold)
+        res = run_closed_loop(plan, scene, hold_time=hold, profile=profile, faults=schedule)
     except SimulatorWarning as exc:
         raise DualGraspError(f"the simulation left its valid regime ({exc}); check the plan and --scene") from None
     wall = time.perf_counter() - t0
@@ -93,6 +102,6 @@ def simulate(plan_file: FsPath, scene_file: FsPath | None, hold: float, out: FsP
     plots = plot_run(data, out)
     report = write_report(metrics, f"{plan_file} (dual-grasp simulate: closed loop without ROS, no bag)", plots,
                           out, extra={"closed_loop": res.metrics})
-    summary = simulate_summary(metrics, res, plan, wall)
+    summary = simulate_summary(metrics, res, plan, wall, profile)
     (out / "summary.txt").write_text(summary + "\n", encoding="utf-8")
     return SimulateOutput(report=report, plots=plots, summary=summary, verdict=judge(metrics))

@@ -17,7 +17,8 @@ def summary_table(res: DemoResult) -> str:
     p = m.planned
     fmt = lambda x, f=".3f": "-" if x is None else format(x, f)  # noqa: E731
     lines = [
-        f"run {res.out}: {m.motion}, {m.fp_mode} f_p, {p.friction_model} friction model",
+        f"run {res.out}: {m.motion}, {m.fp_mode} f_p, {p.friction_model} friction model; fake hardware "
+        f"{res.fidelity}, seed {res.seed}" + (f", faults {', '.join(res.faults)}" if res.faults else ""),
         f"Table 1   |rd|max {m.rd_max:.2f} m/s (plan {p.rd_max:.2f})   |rdd|max {m.rdd_max:.2f} m/s² "
         f"(plan {p.rdd_max:.2f})   |w|max {m.omega_max:.2f} rad/s (plan {p.omega_max:.2f})   "
         f"|wd|max {m.omegad_max:.2f} rad/s² (plan {p.omegad_max:.2f})",

@@ -10,6 +10,7 @@ only; ``grasp.friction_ratio`` applies it to the grasp model's contact forces.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -52,6 +53,13 @@ class FrictionModel:
 
 def cone_ratio(x: ArrayLike, f_n: ArrayLike, weights: ArrayLike) -> np.ndarray:
     """max_k ‖w_k ∘ x‖ / f_N over the cones ``weights`` (k, 3), (...); +inf where f_N ≤ 0 (eqs 12a-b)."""
+    if np.ndim(x) == 1 and np.ndim(f_n) == 0:  # one contact (the 500 Hz controller and closed loop): plain floats
+        fn = float(f_n)
+        if not fn > 0:
+            return np.float64(np.inf)
+        x0, x1, x2 = (float(v) for v in x)
+        return np.float64(max(math.sqrt((w0 * x0) ** 2 + (w1 * x1) ** 2 + (w2 * x2) ** 2)
+                              for w0, w1, w2 in np.asarray(weights, dtype=float).tolist()) / fn)
     x = np.asarray(x, dtype=float)
     f_n = np.asarray(f_n, dtype=float)
     load = np.sqrt(np.einsum("...j,kj->...k", x * x, np.asarray(weights, dtype=float) ** 2)).max(axis=-1)

@@ -22,11 +22,11 @@ whose stamp leaves less than the gains' ``presqueeze_time`` is refused (the node
 why). On every way out (SIGINT, SIGTERM, an error) the node commands zero velocity first: the UR forward
 velocity controller would otherwise keep the last command.
 
-``trigger: joint_states`` (recommended with hardware, and what the realtime simulator is run with) steps
-once per hardware cycle, when the joint state and both wrenches of one stamp are in (the UR driver's
-broadcasters and the fake hardware stamp them alike), on those stamps: the command answers the newest
-reading at once, and readings queued while this process was descheduled are taken in order, not
-mistaken for silence. Its ``watchdog`` (steady 5 ms timer) aborts to zero velocity when a stream has
+``trigger: joint_states`` (recommended with hardware, and what the simulator is run with) steps once
+per joint state of its own arm, on its stamp, with the newest wrench of each arm (their ages checked
+against ``stale_timeout``: two UR drivers never stamp alike): the command answers the newest reading at
+once, and readings queued while this process was descheduled are taken in order, not mistaken for
+silence. Its ``watchdog`` (steady 5 ms timer) aborts to zero velocity when a stream has
 been silent for ``stale_timeout`` while the controller is active; it judges only when its own previous
 tick was on time. Set ``watchdog: false`` for the lockstep simulator, which waits for the controllers
 and pauses (its sim time is the only clock). ``trigger: timer`` steps on a ``rate`` timer of the node's
@@ -57,8 +57,10 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from dual_grasp.control import AdmittanceController, State, load_gains
 from dual_grasp.errors import DualGraspError
@@ -72,6 +74,7 @@ from dual_grasp.nodes.interfaces import (
     PLAN_QOS,
     PLAN_TOPIC,
     command_topic,
+    driver_service,
     joint_states_topic,
     state_topic,
     wrench_topic,
@@ -83,6 +86,9 @@ NODE_NAME = "admittance_node"
 # s a plan may take from the pre-squeeze and still be taken: the first reading of a simulator comes one step
 # after it starts its clock, and a plan stamped exactly one pre-squeeze ahead arrives a little later
 START_TOLERANCE = 0.05
+# s, how much older than a joint state each arm's newest wrench may be for the step on it to go ahead: one
+# 2 ms cycle of the other arm (its phase is anything in [0, 2) ms) plus the stamp gap and jitter
+WRENCH_WAIT = 0.0025
 PARAMS = (
     NodeParam("side", "left", "the arm this controller drives", choices=SIDES),
     NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
@@ -134,6 +140,7 @@ class AdmittanceNode(Node):
         self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
         self.pub_cmd = self.create_publisher(Float64MultiArray, command_topic(side), 10)
         self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
+        self._zero = self.create_client(Trigger, driver_service(side, "zero_ftsensor"))
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
         self.create_subscription(JointState, joint_states_topic(side), self._on_joints, qos_profile_sensor_data,
                                  raw=True)
@@ -179,6 +186,25 @@ class AdmittanceNode(Node):
         self.ctrl.load_plan(plan, t_start)
         self.get_logger().info(f"plan {plan.motion!r} loaded at t = {t:.3f} s: pre-squeeze from "
                                f"t = {t_start - presqueeze:.3f} s, s = 0 at t = {t_start:.3f} s")
+        self._zero_sensor()
+
+    def _zero_sensor(self) -> None:
+        """The driver's zero_ftsensor on this arm, palms at rest on the box before the pre-squeeze: it removes the
+        sensor's offset (up to the 5.5 N accuracy of a UR10e) and the tool's load."""
+        if not self._zero.service_is_ready():
+            self.get_logger().warning(f"no {self._zero.srv_name} service: the {self.side} F/T readings keep the "
+                                      "sensor's offset (start the driver's io_and_status_controller)")
+            return
+
+        def answered(future: Future) -> None:
+            resp = future.result()
+            if resp is not None and resp.success:
+                self.get_logger().info(f"{self.side} F/T sensor zeroed ({resp.message})")
+            else:
+                self.get_logger().warning(f"{self._zero.srv_name} failed ({resp.message if resp else 'no answer'}): "
+                                          f"the {self.side} F/T readings keep the sensor's offset")
+
+        self._zero.call_async(Trigger.Request()).add_done_callback(answered)
 
     def stop_robot(self, _executor: object = None) -> None:
         """Zero velocity to this arm (every exit path of the node): the UR forward velocity controller holds the
@@ -200,9 +226,9 @@ class AdmittanceNode(Node):
         except (ValueError, IndexError, struct.error, UnicodeDecodeError):
             t_ns, self._q = 0, np.full(6, np.nan)
         self._rx["joint state"] = time.monotonic()
-        if self._step_on_joints:  # lockstep: the simulator's stamps are the clock
+        if self._step_on_joints:  # the hardware's stamps are the clock
             self._t_q = t_ns * 1e-9
-            self._step_if_complete()
+            self._step_on_joint_state()
         else:
             self._t_q = self._now()
 
@@ -213,18 +239,22 @@ class AdmittanceNode(Node):
         except (ValueError, struct.error):
             t_ns, self._wrench[side] = 0, np.full(6, np.nan)
         self._rx[f"{side} wrench"] = time.monotonic()
-        if self._step_on_joints:
-            self._t_w[side] = t_ns * 1e-9
-            self._step_if_complete()
-        else:
-            self._t_w[side] = self._now()
+        self._t_w[side] = t_ns * 1e-9 if self._step_on_joints else self._now()
+        if self._step_on_joints:  # a step that waited for this wrench
+            self._step_on_joint_state()
 
-    def _step_if_complete(self) -> None:
-        """Lockstep: step once per simulator step, when its joint state and both wrenches are in."""
+    def _step_on_joint_state(self) -> None:
+        """trigger joint_states: one step per new joint state of this arm, on its stamp, with the newest wrench
+        of each arm. Two drivers never stamp alike (each broadcaster stamps with its own now(), each arm has
+        its own cycle), so stamps are not matched: the step waits only until each arm's newest wrench is at
+        most ``WRENCH_WAIT`` older than the joint state (the other arm's cycle may end up to a period later, and
+        topics are not ordered against each other), and is taken as soon as it is; a wrench that does not come
+        ends in the silence watchdog. A joint state re-sent with the stamp already stepped on is not stepped."""
         t = self._t_q
-        if t != self._t_stepped and self._t_w["left"] == t and self._t_w["right"] == t:
-            self._t_stepped = t
-            self._on_timer(t)
+        if t == self._t_stepped or any(t - self._t_w[s] > WRENCH_WAIT for s in SIDES):
+            return
+        self._t_stepped = t
+        self._on_timer(t)
 
     def _on_watchdog(self) -> None:
         """trigger joint_states: a stream silent for ``stale_timeout`` while active -> ABORTED, zero velocity.

@@ -39,6 +39,7 @@ the system's setting).
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import struct
 import time
@@ -56,7 +57,8 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64, Float64MultiArray
+from std_srvs.srv import Trigger
 
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH
@@ -67,20 +69,30 @@ from dual_grasp.nodes._runner import run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.interfaces import (
     CLOCK_TOPIC,
+    LATCHED_QOS,
     OBJECT_POSE_TOPIC,
     PLAN_QOS,
     PLAN_TOPIC,
     command_topic,
     contact_wrench_topic,
+    driver_service,
     joint_states_topic,
+    pad_pose_topic,
+    program_running_topic,
+    speed_scaling_topic,
     wrench_topic,
 )
 from dual_grasp.nodes.params import NodeParam, declare
+from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
+from dual_grasp.sim.driver import DriverArm, fidelity_profile, node_overrides
+from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
+PROFILES = ("ur10e", "ideal")
 PERIOD = 0.002  # s, one physics step
+PAD_DECIMATION = 5  # /sim/<side>/pad_pose every 5th step (100 Hz)
 NODE_NAME = "fake_hardware_node"
 PARAMS = (
     NodeParam("mode", "lockstep", "lockstep: sim time, a step once both controllers answered; realtime: 2 ms "
@@ -92,6 +104,11 @@ PARAMS = (
               low=0.0, high=PERIOD),
     NodeParam("cpu_dma_latency", 0, "realtime: /dev/cpu_dma_latency request while stepping, -1 = leave the "
               "system's setting", "µs", low=-1),
+    NodeParam("fidelity", "ur10e", "ur10e: two UR10e under two UR drivers (clocks, F/T errors, command path, "
+              "program state); ideal: one clock, perfect sensors, instant actuators", choices=PROFILES),
+    NodeParam("seed", 0, "seed of the fidelity profile's random draws (bias, phase, noise)", low=0, high=2**31 - 1),
+    NodeParam("fault", "", "injected faults, comma-separated KIND:SIDE[@T][+DURATION] (docs/fidelity.md); '' = none"),
+    *(NodeParam(p.name, p.default, p.doc, p.unit, low=p.low, high=p.high) for p in DRIVER_PARAMS),
 )
 
 
@@ -108,6 +125,13 @@ class FakeHardwareNode(Node):
         self.realtime_priority = int(v["realtime_priority"])
         spin = float(v["spin_wait"])
         self.cpu_dma_latency = int(v["cpu_dma_latency"])
+        self.profile = fidelity_profile(str(v["fidelity"]), int(v["seed"]),
+                                        **node_overrides({p.name: float(v[p.name]) for p in DRIVER_PARAMS}))
+        specs = [f.strip() for f in str(v["fault"]).split(",") if f.strip()]
+        self.faults = FaultSchedule.from_specs(specs)
+        self.arms: dict[str, DriverArm] = {}
+        self._s_prev = -math.inf  # plan time of the previous step (fault schedule)
+        self._readings: dict[str, np.ndarray] = {}  # the F/T readings of the last step, as the drivers publish them
         self.sim: Simulator | None = None
         self._t0 = 0.0  # s, the clock at sim time 0
         self.t_release = np.inf
@@ -120,12 +144,22 @@ class FakeHardwareNode(Node):
                                                 qos_profile_sensor_data) for s in SIDES}
         self.pub_cw = {s: self.create_publisher(WrenchStamped, contact_wrench_topic(s), 10) for s in SIDES}
         self.pub_pose = self.create_publisher(PoseStamped, OBJECT_POSE_TOPIC, 10)
+        self.pub_pad = {s: self.create_publisher(PoseStamped, pad_pose_topic(s), 10) for s in SIDES}
+        self.pub_running = {s: self.create_publisher(Bool, program_running_topic(s), LATCHED_QOS) for s in SIDES}
+        self.pub_scaling = {s: self.create_publisher(Float64, speed_scaling_topic(s), 10) for s in SIDES}
+        self._running_sent: dict[str, bool | None] = {s: None for s in SIDES}
+        for s in SIDES:
+            for name, call in (("zero_ftsensor", DriverArm.zero_ftsensor),
+                               ("hand_back_control", DriverArm.hand_back_control),
+                               ("stop", DriverArm.dashboard_stop), ("play", DriverArm.dashboard_play)):
+                self.create_service(Trigger, driver_service(s, name),
+                                    lambda req, resp, s=s, name=name, call=call: self._on_trigger(s, name, call, resp))
         for s in SIDES:
             self.create_subscription(Float64MultiArray, command_topic(s),
                                      lambda data, s=s: self._on_command(s, data), 10, raw=True)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
         self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in SIDES}
-        self._ft = {s: cdr.WrenchStampedCodec(f"{s}_palm") for s in SIDES}
+        self._ft: dict[str, cdr.WrenchStampedCodec] = {}
         self._cw = cdr.WrenchStampedCodec("world")
         self._pose = cdr.PoseStampedCodec("world")
         self._quat = np.zeros(4)
@@ -162,9 +196,17 @@ class FakeHardwareNode(Node):
         box[:3, :3] = rot_xyz(smp.theta[0])
         box[:3, 3] = smp.r[0]
         self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
+        for s in SIDES:
+            mass, com = self.sim.tool(s)
+            self.arms[s] = DriverArm(self.profile, s, self.scene.qd_hw_max, mass, com, self.scene.g_vec, PERIOD,
+                                     self.faults.wrench_sign(s), self.faults.tare_fail(s))
+            self._ft[s] = cdr.WrenchStampedCodec(self.arms[s].frame_id)
         self._t0 = time.time() if self.mode == "realtime" else 0.0
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self.get_logger().info(f"scene built for {plan.motion!r}; support removed at t = {self.t_release:.3f} s")
+        faults = ", faults " + ", ".join(f.spec for f in self.faults.faults) if self.faults.faults else ""
+        self.get_logger().info(f"scene built for {plan.motion!r} ({self.profile.name} fidelity, seed "
+                               f"{self.profile.seed}{faults}); the support lets go from t = {self.t_release:.3f} s "
+                               "once both palms squeeze the box")
         # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
         self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
         self.steps += 1
@@ -244,14 +286,16 @@ class FakeHardwareNode(Node):
         except (ValueError, struct.error):
             qd = np.zeros(0)
         self._qd[side] = qd if qd.shape == (6,) and np.all(np.isfinite(qd)) else np.zeros(6)
+        if side in self.arms:
+            self.arms[side].cmd(self.sim.t, self._qd[side])  # the arms' clock: sim time
         self._answered[side] = True
-        if self.mode == "lockstep" and all(self._answered.values()) and not self.paused:
+        if self.mode == "lockstep" and self._all_answered() and not self.paused:
             self._step()
 
     def resume(self) -> None:
         """Lockstep: end a pause; steps at once if both controllers have answered meanwhile."""
         self.paused = False
-        if self.mode == "lockstep" and all(self._answered.values()):
+        if self.mode == "lockstep" and self._all_answered():
             self._step()
 
     def _kick(self) -> None:
@@ -260,7 +304,7 @@ class FakeHardwareNode(Node):
         ground truth are not repeated, so their stamps stay strictly increasing."""
         stalled = self.steps == self._steps_at_kick
         self._steps_at_kick = self.steps
-        if stalled and self.sim is not None and not self.paused and not all(self._answered.values()):
+        if stalled and self.sim is not None and not self.paused and not self._all_answered():
             self._publish(self.sim.readings(), inputs_only=True)
 
     def _step(self) -> None:
@@ -268,9 +312,23 @@ class FakeHardwareNode(Node):
             return
         for s in SIDES:
             self._answered[s] = False
-        if self.sim.supported and self.sim_clock() >= self.t_release:
+        t = self.sim_clock()
+        if self.sim.supported and t >= self.t_release and self.sim.palms_squeeze():
             self.sim.release_support()
-        self._publish(self.sim.step(self._qd["left"], self._qd["right"]))
+        s_plan = t - self.t_release
+        for side, arm in self.arms.items():
+            for f in self.faults.due(side, self._s_prev, s_plan):
+                if f.kind == "protective_stop":
+                    arm.protective_stop(f"fault {f.spec}")
+                elif f.kind == "program_stop":
+                    arm.dashboard_stop()
+        self._s_prev = s_plan
+        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD) for s in SIDES}
+        r = self.sim.step(qd["left"], qd["right"])
+        for side, arm in self.arms.items():
+            if arm.check_safety(r.wrench[side][:3], r.qd[side]):
+                self.get_logger().warning(f"{side} arm: {arm.reason}")
+        self._publish(r)
         self.steps += 1
         if self.on_step is not None:
             self.on_step(self.sim)
@@ -279,25 +337,67 @@ class FakeHardwareNode(Node):
             self._pause_at[1].set_result(self.stamp)
             self._pause_at = None
 
+    def _all_answered(self) -> bool:
+        """Lockstep: both controllers answered, or the arm whose streams are stalled (its controller cannot)."""
+        s_plan = self.sim_clock() - self.t_release
+        return all(a or self.faults.stalled(s, s_plan) for s, a in self._answered.items())
+
     def _publish(self, r: Readings, inputs_only: bool = False) -> None:
         if not inputs_only:  # a re-send keeps the stamp of the readings it repeats
             self.stamp = self.sim_clock()
+            self._readings = {s: self.arms[s].wrench_reading(r.t, r.wrench[s], self.sim.palm_pose(s)[:3, :3])
+                              for s in SIDES}
         sec, nsec = cdr.split_ns(round(self.stamp * 1e9))
         if inputs_only:
             self.resent += 1
         else:
             self.published += 1
             self.pub_clock.publish(cdr.encode_clock(sec, nsec))
-        for s in SIDES:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
-            self.pub_ft[s].publish(self._ft[s].encode(sec, nsec, r.wrench[s].tolist()))
+        # each arm's driver stamps its broadcasters with its own clock (phase, jitter, gap between them)
+        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in self.arms[s].stamps(self.steps, self.stamp)]
+                  for s in SIDES}
+        live = [s for s in SIDES if not self.faults.stalled(s, self.stamp - self.t_release)]
+        for s in live:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
+            self.pub_ft[s].publish(self._ft[s].encode(*stamps[s][1], self._readings[s].tolist()))
         if not inputs_only:
             self._publish_truth(sec, nsec, r)
-        for s in SIDES:
-            self.pub_js[s].publish(self._js[s].encode(sec, nsec, r.q[s].tolist(), r.qd[s].tolist()))
+            self._publish_state()
+        for s in live:
+            self.pub_js[s].publish(self._js[s].encode(*stamps[s][0], r.q[s].tolist(), r.qd[s].tolist()))
+
+    def _publish_state(self) -> None:
+        """robot_program_running on every change (transient local), speed scaling at 10 Hz."""
+        for s, arm in self.arms.items():
+            if arm.program_running != self._running_sent[s]:
+                self._running_sent[s] = arm.program_running
+                self.pub_running[s].publish(Bool(data=arm.program_running))
+            if self.published % 50 == 1:
+                self.pub_scaling[s].publish(Float64(data=arm.speed_scaling))
+
+    def _on_trigger(self, side: str, name: str, call: Callable[[DriverArm], bool],
+                    resp: Trigger.Response) -> Trigger.Response:
+        """A driver service (std_srvs/Trigger) of one arm: answered like the UR driver's, success and a message."""
+        arm = self.arms.get(side)
+        if arm is None:
+            resp.success, resp.message = False, "no robot yet: the fake hardware builds it on the first plan"
+            return resp
+        resp.success = bool(call(arm))
+        resp.message = (f"{name}: done" if resp.success else
+                        f"{name}: failed" + (f" ({arm.reason})" if arm.reason else ""))
+        self.get_logger().info(f"{side} {resp.message}")
+        return resp
 
     def _publish_truth(self, sec: int, nsec: int, r: Readings) -> None:
         for s in SIDES:
             self.pub_cw[s].publish(self._cw.encode(sec, nsec, r.contact_wrench[s].tolist()))
+        # the pads' poses at 100 Hz: enough to measure true slip from a bag, and two callbacks fewer per 2 ms for
+        # every reader (a single-process realtime run has no time to spare for them)
+        if self.published % PAD_DECIMATION == 0:
+            for s in SIDES:
+                pad = self.sim.pad_pose(s)
+                mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(pad[:3, :3]).ravel())
+                w, x, y, z = self._quat.tolist()
+                self.pub_pad[s].publish(self._pose.encode(sec, nsec, pad[:3, 3].tolist(), (x, y, z, w)))
         p = r.object_pose
         mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(p[:3, :3]).ravel())
         w, x, y, z = self._quat.tolist()

@@ -347,6 +347,14 @@ class DriverArm:
         self._lag_alpha = 1.0 if p.cmd_lag == 0.0 else 1.0 - math.exp(-self.dt / p.cmd_lag)
         self._running = True
         self._pstop = False
+        # pass-through fast paths (the ideal profile): 500 Hz, two arms, every reading and every step
+        self._exact_sensor = all(getattr(p, n) == 0.0 for n in (
+            "ft_noise_force", "ft_noise_torque", "ft_bias_force", "ft_bias_torque", "ft_drift_force", "ft_drift_torque",
+            "ft_scale_error", "payload_error", "zero_residual_force", "zero_residual_torque")) and \
+            p.ft_range_force == INF and p.ft_range_torque == INF
+        self._exact_command = (p.cmd_latency == 0.0 and p.cmd_accel == INF and p.cmd_lag == 0.0
+                               and p.speed_scaling == 1.0)
+        self._unlimited = p.tcp_force_limit == INF and p.joint_speed_factor == INF
         self._brake: tuple[float | None, np.ndarray] | None = None  # (start time, velocity at the stop)
         self._reason = ""
 
@@ -418,6 +426,8 @@ class DriverArm:
         -------
         (6,) [f (N), t (N m)] reading (module doc for the model).
         """
+        if self._exact_sensor:  # a perfect sensor: no offset to remove, the reading is the wrench
+            return self._sign * np.asarray(true_wrench, dtype=float)
         if self._t_read is not None and t > self._t_read:
             self.drift += self._drift_rate * math.sqrt(t - self._t_read) * self._rng.standard_normal(6)
         if self._t_read is None or t > self._t_read:
@@ -445,6 +455,8 @@ class DriverArm:
         """
         if self._tare_fail:
             return False
+        if self._exact_sensor:  # nothing to remove
+            return True
         p = self.profile
         residual = self._state_rng.uniform(-1.0, 1.0, 6) * np.repeat([p.zero_residual_force,
                                                                       p.zero_residual_torque], 3)
@@ -461,6 +473,11 @@ class DriverArm:
         """The joint velocity (6,) rad/s to apply over the physics step [t, t + dt]: its value at t + dt."""
         if self._brake is not None:
             return self._braking(t, dt)
+        if self._exact_command and self._running:  # the latest command, at once
+            if self._pending:
+                self._target = self._pending[-1][1]
+                self._pending.clear()
+            return self._target.copy()
         end = t + dt
         # commands whose activation falls inside the step switch the target part way through it
         while self._pending and self._pending[0][0] <= t + _EPS_T:
@@ -551,7 +568,7 @@ class DriverArm:
         -------
         True when this call triggered a protective stop.
         """
-        if self._pstop:
+        if self._pstop or self._unlimited:
             return False
         f = float(np.linalg.norm(tcp_force))
         if f > self.profile.tcp_force_limit:

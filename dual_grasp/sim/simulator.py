@@ -139,6 +139,22 @@ class Simulator:
         """True while the support weld holds the box."""
         return bool(self.data.eq_active[self._support])
 
+    def palms_squeeze(self) -> bool:
+        """True when both palms press on the box with at least the plan's least squeeze (``limits.fp_min``, true
+        contact forces).
+
+        The support behaves like a table: it lets go once the arms squeeze the box (then whatever the squeeze
+        holds, the box does; at too little squeeze it slips, as it would off a table), and keeps the box when
+        they do not (a controller that never started or aborted in its pre-squeeze), instead of letting go on
+        the clock alone."""
+        R_0l = self.object_pose()[:3, :3] @ self.scene.R_bl
+        return all(sign * float(R_0l[:, 2] @ self._contact(side)[0][:3]) >= self.scene.fp_min
+                   for sign, side in ((1.0, "left"), (-1.0, "right")))
+
+    def tool(self, side: str) -> tuple[float, np.ndarray]:
+        """Mass (kg) and centre of mass ((3,) m, TCP frame) of what hangs below one F/T sensor (palm and pad)."""
+        return self._payload[side], self._payload_com[side].copy()
+
     # ----------------------------------------------------------------- readings
     def readings(self) -> Readings:
         """Sensor values and ground truth at the current state (see module doc for conventions)."""

@@ -59,7 +59,7 @@ class ProfileParam:
     ideal : value on the ``ideal`` profile (``inf`` = the limit is off).
     unit : unit of the value.
     low, high : inclusive valid range of a finite value; ``ideal`` is also valid when it is ``inf``.
-    source : where the ``ur10e`` default comes from (datasheet, driver file, issue, assumption).
+    source : where the ``ur10e`` default comes from (datasheet, driver file, the fidelity brief, assumption).
     doc : what it models, one line.
     """
 
@@ -87,24 +87,24 @@ class ProfileParam:
         return f"{self.low:g} ... {self.high:g} {self.unit}{off}"
 
 
-_DS = "UR10e datasheet (UR_DRIVER.md, Force/torque sensor)"
+_DS = "UR10e datasheet (docs/ur_driver.md, Force/torque sensor)"
 PARAMS: tuple[ProfileParam, ...] = (
     # ---- two drivers, two cycles
     ProfileParam("clock_phase_max", 0.002, 0.0, "s", 0.0, 0.002,
-                 "issue 14 (one 500 Hz cycle, ur10e_update_rate.yaml)",
+                 "the fidelity brief (one 500 Hz cycle, ur10e_update_rate.yaml)",
                  "the right arm's cycle phase after the left's is drawn uniform in [0, this) per run"),
     ProfileParam("clock_jitter", 20e-6, 0.0, "s", 0.0, 200e-6, "assumption",
                  "σ of each cycle's start about its nominal time (white, clipped at ±period/4)"),
     ProfileParam("stamp_gap", 30e-6, 0.0, "s", 0.0, 500e-6,
-                 "ros2_control >= 4.21: one now() per controller, 'tens of µs' (UR_DRIVER.md); value assumed",
+                 "ros2_control >= 4.21: one now() per controller, 'tens of µs' (docs/ur_driver.md); value assumed",
                  "mean delay of the wrench stamp after the joint-state stamp of the same cycle"),
     ProfileParam("stamp_gap_spread", 10e-6, 0.0, "s", 0.0, 500e-6, "assumption",
                  "the gap is uniform in stamp_gap ± this (must stay below stamp_gap)"),
     # ---- the wrist F/T sensor
-    ProfileParam("ft_noise_force", 1.0, 0.0, "N", 0.0, 50.0, "issue 14 (below the datasheet precision 5.0 N)",
+    ProfileParam("ft_noise_force", 1.0, 0.0, "N", 0.0, 50.0, "the fidelity brief (below the datasheet precision 5.0 N)",
                  "σ of the white noise per force axis"),
     ProfileParam("ft_noise_torque", 0.03, 0.0, "N m", 0.0, 5.0,
-                 "issue 14 (below the datasheet precision 0.2 N m)", "σ of the white noise per torque axis"),
+                 "the fidelity brief (below the datasheet precision 0.2 N m)", "σ of the white noise per torque axis"),
     ProfileParam("ft_bias_force", 5.5, 0.0, "N", 0.0, 100.0, f"{_DS}: accuracy 5.5 N",
                  "start-up bias per force axis, uniform in ±this"),
     ProfileParam("ft_bias_torque", 0.5, 0.0, "N m", 0.0, 10.0, f"{_DS}: accuracy 0.5 N m",
@@ -114,25 +114,25 @@ PARAMS: tuple[ProfileParam, ...] = (
                  "random-walk drift per force axis: σ grows as this·√t"),
     ProfileParam("ft_drift_torque", 0.002, 0.0, "N m/√s", 0.0, 1.0, "assumption (as ft_drift_force)",
                  "random-walk drift per torque axis: σ grows as this·√t"),
-    ProfileParam("ft_scale_error", 0.02, 0.0, "1", 0.0, 0.5, "issue 14 (assumption)",
+    ProfileParam("ft_scale_error", 0.02, 0.0, "1", 0.0, 0.5, "the fidelity brief (assumption)",
                  "per-axis gain error, uniform in ±this"),
     ProfileParam("ft_range_force", 100.0, INF, "N", 1.0, 1e4, f"{_DS}: range 100 N",
                  "the reading saturates at ±this per force axis"),
     ProfileParam("ft_range_torque", 10.0, INF, "N m", 0.1, 1e3, f"{_DS}: range 10 N m",
                  "the reading saturates at ±this per torque axis"),
     ProfileParam("payload_error", 0.1, 0.0, "1", -1.0, 1.0,
-                 "issue 14; payload compensation with the configured payload: third-party docs (UR_DRIVER.md)",
+                 "the fidelity brief; compensation with the configured payload: third-party docs (docs/ur_driver.md)",
                  "configured payload = (1 + this)·(palm + pad mass): the reading keeps −this·m_tool·g"),
-    ProfileParam("zero_residual_force", 0.3, 0.0, "N", 0.0, 10.0, "issue 14 ('<= 0.3 N')",
+    ProfileParam("zero_residual_force", 0.3, 0.0, "N", 0.0, 10.0, "the fidelity brief ('<= 0.3 N')",
                  "zero_ftsensor leaves a residual uniform in ±this per force axis"),
     ProfileParam("zero_residual_torque", 0.01, 0.0, "N m", 0.0, 1.0, "assumption",
                  "zero_ftsensor leaves a residual uniform in ±this per torque axis"),
     # ---- the command path
     ProfileParam("cmd_accel", 40.0, INF, "rad/s²", 0.1, 1e4,
-                 "driver's external_control.urscript: speedj(qd, 40.0, steptime) (UR_DRIVER.md)",
+                 "driver's external_control.urscript: speedj(qd, 40.0, steptime) (docs/ur_driver.md)",
                  "per-joint acceleration limit of the speedj setpoint"),
     ProfileParam("cmd_latency", 0.004, 0.0, "s", 0.0, 0.5,
-                 "issue 14; not found in the driver sources (unverified, UR_DRIVER.md)",
+                 "the fidelity brief; not found in the driver sources (unverified, docs/ur_driver.md)",
                  "transport + cycle delay from a command's arrival to the robot acting on it"),
     ProfileParam("cmd_lag", 0.010, 0.0, "s", 0.0, 0.5, "assumption",
                  "time constant of the joint velocity loop's first-order lag"),
@@ -142,7 +142,7 @@ PARAMS: tuple[ProfileParam, ...] = (
     ProfileParam("stop_time", 0.3, 0.3, "s", 0.01, 2.0, "assumption (a category-1 style stop)",
                  "a protective stop brings every joint to rest linearly within this"),
     ProfileParam("tcp_force_limit", 150.0, INF, "N", 1.0, 1e4,
-                 "UR e-Series safety 'Force' limit, Normal preset (UR user manual; not in UR_DRIVER.md)",
+                 "UR e-Series safety 'Force' limit, Normal preset (UR user manual; not in docs/ur_driver.md)",
                  "a TCP force above this triggers a protective stop"),
     ProfileParam("joint_speed_factor", 1.0, INF, "1", 0.1, 10.0,
                  "UR10e joint-speed limits = scene limits.qd_hw_max (factor 1: assumption)",

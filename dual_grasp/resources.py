@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dual_grasp.errors import ConfigError
 
 _PKG = "dual_grasp"
 
@@ -28,7 +34,21 @@ def config_path(*parts: str) -> Path:
     return config_dir().joinpath(*parts)
 
 
-def _ament_prefixes() -> list[str]:
-    import os
+def read_yaml(file: str | os.PathLike[str], what: str) -> Any:
+    """The parsed YAML file ``file`` (a ``what`` file: "scene", "path", ...); a ConfigError names the file and, for
+    a syntax error, its line and column."""
+    try:
+        with open(file, encoding="utf-8") as fh:
+            return yaml.safe_load(fh)
+    except OSError as exc:
+        raise ConfigError(os.fspath(file), f"cannot read {what} file ({exc.strerror}); give an existing YAML file") \
+            from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(os.fspath(file), f"not valid YAML ({where}{problem})") from None
 
+
+def _ament_prefixes() -> list[str]:
     return [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]

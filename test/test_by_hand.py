@@ -140,7 +140,7 @@ def test_a_missing_params_file_is_one_line(node: str, tmp_path: Path) -> None:
     proc = subprocess.run([str(BIN / node), "--ros-args", "--params-file", str(tmp_path / "nope.yaml")],
                           capture_output=True, text=True, timeout=60)
     line = _one_line_error(proc)
-    assert f"--params-file: cannot read {tmp_path / 'nope.yaml'} (No such file or directory)" in line, line
+    assert f"--params-file: {tmp_path / 'nope.yaml'}: cannot read params file (No such file or directory)" in line, line
 
 
 def test_a_broken_params_file_names_line_and_column(tmp_path: Path) -> None:
@@ -148,7 +148,7 @@ def test_a_broken_params_file_names_line_and_column(tmp_path: Path) -> None:
     f.write_text("admittance_node:\n  ros__parameters:\n    side: [left\n", encoding="utf-8")
     proc = subprocess.run([str(BIN / "admittance_node"), "--ros-args", "--params-file", str(f)],
                           capture_output=True, text=True, timeout=60)
-    assert f"--params-file: {f}:4:1: not valid YAML" in _one_line_error(proc)
+    assert f"--params-file: {f}: not valid YAML (line 4, column 1: " in _one_line_error(proc)
 
 
 def test_a_node_without_a_section_warns_and_names_the_sections(tmp_path: Path) -> None:

@@ -15,10 +15,9 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 
 from dual_grasp.errors import ConfigError
-from dual_grasp.resources import config_path
+from dual_grasp.resources import config_path, read_yaml
 
 Kind = Literal["number", "diagonal", "pair"]
 """How a gain is written and stored: a number (float); the diagonal of a 3×3 matrix in the palm frame,
@@ -222,11 +221,4 @@ def gains_from_dict(d: Any) -> AdmittanceGains:
 def load_gains(path: str | os.PathLike[str] | None = None) -> AdmittanceGains:
     """Load ``admittance.yaml`` (``None``: the shipped ``config/admittance.yaml``)."""
     file = config_path("admittance.yaml") if path is None else path
-    try:
-        with open(file, encoding="utf-8") as fh:
-            d = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ConfigError(os.fspath(file), f"cannot read gains file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(os.fspath(file), f"not valid YAML ({str(exc).splitlines()[0]})") from None
-    return gains_from_dict(d)
+    return gains_from_dict(read_yaml(file, "gains"))

@@ -9,18 +9,16 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import pathlib
 import sys
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline
 
 from dual_grasp.errors import ConfigError
-from dual_grasp.resources import config_path
+from dual_grasp.resources import config_path, read_yaml
 
 _KEYS: dict[str, bool] = {  # key -> required
     "name": True,
@@ -284,16 +282,7 @@ class Path:
     @classmethod
     def from_yaml(cls, file: str | os.PathLike) -> Path:
         """Load a path YAML file (eq 18)."""
-        try:
-            text = pathlib.Path(file).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ConfigError(str(file), f"cannot read path file ({exc.strerror}); give an existing YAML file") \
-                from None
-        try:
-            d = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(str(file), f"not valid YAML ({str(exc).splitlines()[0]})") from None
-        return cls.from_dict(d, source=os.fspath(file))
+        return cls.from_dict(read_yaml(file, "path"), source=os.fspath(file))
 
     def to_dict(self) -> dict[str, Any]:
         """The path YAML structure with explicit knots (round-trips through ``from_dict``; eq 18)."""

@@ -16,11 +16,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import yaml
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import FRICTION_MODELS, torsional_mu
-from dual_grasp.resources import config_path
+from dual_grasp.resources import config_path, read_yaml
 
 SIDES: tuple[str, str] = ("left", "right")
 
@@ -490,11 +489,4 @@ def load_scene(path: str | os.PathLike | None = None) -> Scene:
         When the file is missing, is not YAML, or any key is missing/mistyped/non-physical.
     """
     file = config_path("scene.yaml") if path is None else path
-    try:
-        with open(file, encoding="utf-8") as fh:
-            d = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ConfigError(str(file), f"cannot read scene file ({exc.strerror}); give an existing YAML file") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(file), f"not valid YAML ({str(exc).splitlines()[0]})") from None
-    return scene_from_dict(d, source=os.fspath(file))
+    return scene_from_dict(read_yaml(file, "scene"), source=os.fspath(file))

@@ -22,7 +22,6 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 import rclpy
-import yaml
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.logging import get_logger
@@ -30,6 +29,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dual_grasp.errors import ConfigError, DualGraspError
+from dual_grasp.resources import read_yaml
 
 EXIT_OK = 0
 EXIT_BUG = 1
@@ -62,15 +62,9 @@ def params_files(args: Sequence[str]) -> list[str]:
 def check_params_file(file: str) -> dict:
     """The parsed params file; ConfigError naming the file (and line and column) if it cannot be read."""
     try:
-        with open(file, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except OSError as exc:
-        raise ConfigError("--params-file", f"cannot read {file} ({exc.strerror}); give an existing YAML file") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{file}:{mark.line + 1}:{mark.column + 1}" if mark is not None else file
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError("--params-file", f"{where}: not valid YAML ({problem})") from None
+        doc = read_yaml(file, "params")
+    except ConfigError as exc:
+        raise ConfigError("--params-file", str(exc)) from None
     if not isinstance(doc, dict):
         raise ConfigError("--params-file", f"{file}: must map node names to {{ros__parameters: ...}}")
     return doc

@@ -176,7 +176,7 @@ class BagWriter:
     def __init__(self, file: str | os.PathLike[str] | BinaryIO, *, compression: str = "zstd",
                  chunk_size: int = 256 * 1024, flush_period: float = 0.5) -> None:
         if compression not in _COMPRESSION:
-            raise ConfigError("compression", f"must be one of {tuple(_COMPRESSION)}, got {compression!r}")
+            raise ConfigError("compression", f"must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
         if isinstance(file, str | os.PathLike):
             self.path: str | None = os.fspath(file)
             os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)

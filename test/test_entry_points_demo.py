@@ -107,3 +107,16 @@ def test_demo_realtime_processes_runs_and_its_verdict_is_its_exit_code(tmp_path)
     assert m["verdict"]["text"] in r.stdout
     assert set(m["palms"]) == {"left", "right"} and all(q["samples"] > 0 for q in m["palms"].values())
     assert (out / "run.mcap").is_file() and len(list((out / "logs").glob("*.log"))) == 5
+
+
+def test_demo_kill_fault_kills_one_controller_and_the_run_still_ends(tmp_path):
+    """--fault kill:left@1.0 with --realtime --processes: the demo SIGKILLs admittance_left 1 s into the plan and
+    says so; the run goes on to its end (the killed node is not a failure of the demo) and is judged as usual.
+    (What the other controller then does is the controllers' job: the left arm keeps its last command.)"""
+    out = tmp_path / "kill"
+    r = _demo(out, "--realtime", "--processes", "--fault", "kill:left@1.0")
+    assert r.returncode in (0, 3), r.stdout[-2000:] + r.stderr[-2000:]
+    assert "fault kill:left@1: admittance_left killed (SIGKILL) at t = " in r.stderr
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert m["verdict"]["held"] == (r.returncode == 0)
+

@@ -194,3 +194,13 @@ def test_a_bad_fidelity_parameter_or_fault_is_one_line_and_exit_2(args: list[str
                           capture_output=True, text=True, timeout=60)
     lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
     assert proc.returncode == 2 and len(lines) == 1 and expected in lines[0], (proc.returncode, lines)
+
+
+def test_the_support_keeps_the_box_when_the_controllers_never_squeeze(probe: Probe) -> None:
+    """No squeeze (the probe commands zero velocity throughout): past the plan's s = 0 the support still holds
+    the box where it was, instead of letting go on the clock and dropping it."""
+    probe.start()
+    z0 = probe.hw.sim.object_pose()[2, 3]
+    probe.spin_until(lambda: probe.hw.sim.t > 1.5)  # the plan's stamp is t = 1 s
+    assert probe.hw.sim.supported
+    assert abs(probe.hw.sim.object_pose()[2, 3] - z0) < 1e-3

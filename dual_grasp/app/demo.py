@@ -146,8 +146,9 @@ def run_demo(opts: DemoOptions) -> DemoResult:
     req = _plan_request(opts, start_delay)  # bad input ends here, before anything is written
     fidelity_profile(opts.fidelity, opts.seed)
     faults = FaultSchedule.from_specs(list(opts.faults))
-    if any(f.kind == "kill" for f in faults.faults) and not opts.processes:
-        raise ConfigError("--fault", "kill needs --processes (a controller of its own to kill)")
+    if any(f.kind == "kill" for f in faults.faults) and not (opts.processes and opts.realtime):
+        raise ConfigError("--fault", "kill needs --realtime --processes (a controller process of its own to kill; "
+                                     "a lockstep simulator would wait for it forever)")
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap",

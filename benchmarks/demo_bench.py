@@ -171,8 +171,11 @@ def bench_realtime_processes(motion: str, runs: int) -> None:
     rows = []
     for k in range(runs):
         with tempfile.TemporaryDirectory() as d:
-            out = subprocess.run([sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", motion, "--out", d,
-                                  "--realtime", "--processes"], capture_output=True, text=True, check=True).stdout
+            run = subprocess.run([sys.executable, "-m", "dual_grasp.cli", "demo", "--motion", motion, "--out", d,
+                                  "--realtime", "--processes"], capture_output=True, text=True)
+            if run.returncode not in (0, 3):  # 3: ran, the box was not held (the verdict says why)
+                raise RuntimeError(f"demo --realtime --processes exited {run.returncode}: {run.stderr[-2000:]}")
+            out = run.stdout
             log = (Path(d) / "logs" / "fake_hardware_node.log").read_text(encoding="utf-8")
             report = (Path(d) / "report.md").read_text(encoding="utf-8")
             why = re.findall(r"^\| ([-\d.]+) \| (\w+) \| ABORTED \| (.*) \|$", report, re.M)
@@ -181,15 +184,17 @@ def bench_realtime_processes(motion: str, runs: int) -> None:
         p99 = float(re.search(r"realtime loop: .*p99 ([\d.]+) ms", log).group(1))
         row = {"slip_mm": max(float(p[3]) for p in palms), "slip_deg": max(float(p[4]) for p in palms),
                "eps_med": max(abs(float(p[2])) for p in palms), "eps_max": max(abs(float(p[1])) for p in palms),
-               "aborts": aborts, "p99": p99}
+               "aborts": aborts, "p99": p99, "held": run.returncode == 0}
         rows.append(row)
-        print(f"  run {k + 1}: palm-to-box {row['slip_mm']:.2f} mm / {row['slip_deg']:.2f} deg, |eps_med| "
+        print(f"  run {k + 1}: box held {'yes' if row['held'] else 'NO'}, palm-to-box {row['slip_mm']:.2f} mm / "
+              f"{row['slip_deg']:.2f} deg, |eps_med| "
               f"{row['eps_med']:.2f} %, |eps_max| {row['eps_max']:.1f} %, aborts {aborts}, simulator p99 {p99:.3f} ms"
               + "".join(f"; {side} aborted at t = {t} s: {reason}" for t, side, reason in why), flush=True)
     med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
     print(f"demo {motion} --realtime --processes: median palm-to-box {med['slip_mm']:.2f} mm / {med['slip_deg']:.2f} "
           f"deg, |eps_med| {med['eps_med']:.2f} %, |eps_max| {med['eps_max']:.1f} %, "
-          f"aborts {sum(r['aborts'] for r in rows)} in {runs} runs, simulator p99 period error {med['p99']:.3f} ms")
+          f"aborts {sum(r['aborts'] for r in rows)} in {runs} runs, box held in {sum(r['held'] for r in rows)} of "
+          f"{runs}, simulator p99 period error {med['p99']:.3f} ms")
 
 
 def main() -> None:

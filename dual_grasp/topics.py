@@ -8,51 +8,41 @@ application layer all read them from here.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 PLAN_TOPIC = "/dual_grasp/plan"  # GraspPlan; header.stamp = the time at which s = 0 is executed
 PLAN_SERVICE = "/planner/plan_grasp"  # PlanGrasp
 CLOCK_TOPIC = "/clock"
 OBJECT_POSE_TOPIC = "/sim/object_pose"  # PoseStamped, F_0, ground truth
 
 
-def joint_states_topic(side: str) -> str:
-    """sensor_msgs/JointState of one arm (joint_state_broadcaster)."""
-    return f"/{side}/joint_states"
+SideTopic = Callable[[str], str]
 
 
-def wrench_topic(side: str) -> str:
-    """geometry_msgs/WrenchStamped of one arm's wrist F/T sensor (force_torque_sensor_broadcaster)."""
-    return f"/{side}/force_torque_sensor_broadcaster/wrench"
+def _per_side(template: str, doc: str) -> SideTopic:
+    """The topic name of one arm, ``template`` with ``{side}`` = "left" | "right"."""
+
+    def topic(side: str) -> str:
+        return template.format(side=side)
+
+    topic.__doc__ = doc
+    return topic
 
 
-def command_topic(side: str) -> str:
-    """std_msgs/Float64MultiArray of 6 joint velocities (forward_velocity_controller)."""
-    return f"/{side}/forward_velocity_controller/commands"
-
-
-def state_topic(side: str) -> str:
-    """dual_grasp_msgs/AdmittanceState of one controller."""
-    return f"/{side}/admittance/state"
-
-
-def contact_wrench_topic(side: str) -> str:
-    """geometry_msgs/WrenchStamped: the palm's total wrench on the box, F_0, about the contact centre (truth)."""
-    return f"/sim/{side}/contact_wrench"
-
-
-def pad_pose_topic(side: str) -> str:
-    """geometry_msgs/PoseStamped: the pad's contact face in F_0 (truth; true slip without the pad's deflection)."""
-    return f"/sim/{side}/pad_pose"
-
-
-def program_running_topic(side: str) -> str:
-    """std_msgs/Bool, transient local: the external-control program is running (io_and_status_controller)."""
-    return f"/{side}/io_and_status_controller/robot_program_running"
-
-
-def speed_scaling_topic(side: str) -> str:
-    """std_msgs/Float64: the speed scaling in use, 1.0 = 100 % (speed_scaling_state_broadcaster)."""
-    return f"/{side}/speed_scaling_state_broadcaster/speed_scaling"
-
+joint_states_topic = _per_side("/{side}/joint_states", "sensor_msgs/JointState of one arm (joint_state_broadcaster).")
+wrench_topic = _per_side("/{side}/force_torque_sensor_broadcaster/wrench",
+                         "geometry_msgs/WrenchStamped of one arm's wrist F/T sensor (force_torque_sensor_broadcaster).")
+command_topic = _per_side("/{side}/forward_velocity_controller/commands",
+                          "std_msgs/Float64MultiArray of 6 joint velocities (forward_velocity_controller).")
+state_topic = _per_side("/{side}/admittance/state", "dual_grasp_msgs/AdmittanceState of one controller.")
+contact_wrench_topic = _per_side("/sim/{side}/contact_wrench", "geometry_msgs/WrenchStamped: the palm's total "
+                                 "wrench on the box, F_0, about the contact centre (truth).")
+pad_pose_topic = _per_side("/sim/{side}/pad_pose", "geometry_msgs/PoseStamped: the pad's contact face in F_0 (truth; "
+                           "true slip without the pad's deflection).")
+program_running_topic = _per_side("/{side}/io_and_status_controller/robot_program_running", "std_msgs/Bool, "
+                                  "transient local: the external-control program is running (io_and_status).")
+speed_scaling_topic = _per_side("/{side}/speed_scaling_state_broadcaster/speed_scaling", "std_msgs/Float64: the speed "
+                                "scaling in use, 1.0 = 100 % (speed_scaling_state_broadcaster).")
 
 DRIVER_SERVICES = {"zero_ftsensor": "io_and_status_controller/zero_ftsensor",
                    "hand_back_control": "io_and_status_controller/hand_back_control",

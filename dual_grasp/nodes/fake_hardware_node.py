@@ -60,6 +60,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
+from dual_grasp import topics
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH
 from dual_grasp.model.path import rot_xyz
@@ -67,21 +68,7 @@ from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
-from dual_grasp.nodes.interfaces import (
-    CLOCK_TOPIC,
-    LATCHED_QOS,
-    OBJECT_POSE_TOPIC,
-    PLAN_QOS,
-    PLAN_TOPIC,
-    command_topic,
-    contact_wrench_topic,
-    driver_service,
-    joint_states_topic,
-    pad_pose_topic,
-    program_running_topic,
-    speed_scaling_topic,
-    wrench_topic,
-)
+from dual_grasp.nodes.interfaces import LATCHED_QOS, PLAN_QOS
 from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
 from dual_grasp.sim.driver import DriverArm, fidelity_profile, node_overrides
@@ -137,27 +124,27 @@ class FakeHardwareNode(Node):
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
         self._answered = {s: False for s in SIDES}
-        self.pub_clock = self.create_publisher(Clock, CLOCK_TOPIC, 10)
-        self.pub_js = {s: self.create_publisher(JointState, joint_states_topic(s), qos_profile_sensor_data)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK_TOPIC, 10)
+        self.pub_js = {s: self.create_publisher(JointState, topics.joint_states_topic(s), qos_profile_sensor_data)
                        for s in SIDES}
-        self.pub_ft = {s: self.create_publisher(WrenchStamped, wrench_topic(s),
+        self.pub_ft = {s: self.create_publisher(WrenchStamped, topics.wrench_topic(s),
                                                 qos_profile_sensor_data) for s in SIDES}
-        self.pub_cw = {s: self.create_publisher(WrenchStamped, contact_wrench_topic(s), 10) for s in SIDES}
-        self.pub_pose = self.create_publisher(PoseStamped, OBJECT_POSE_TOPIC, 10)
-        self.pub_pad = {s: self.create_publisher(PoseStamped, pad_pose_topic(s), 10) for s in SIDES}
-        self.pub_running = {s: self.create_publisher(Bool, program_running_topic(s), LATCHED_QOS) for s in SIDES}
-        self.pub_scaling = {s: self.create_publisher(Float64, speed_scaling_topic(s), 10) for s in SIDES}
+        self.pub_cw = {s: self.create_publisher(WrenchStamped, topics.contact_wrench_topic(s), 10) for s in SIDES}
+        self.pub_pose = self.create_publisher(PoseStamped, topics.OBJECT_POSE_TOPIC, 10)
+        self.pub_pad = {s: self.create_publisher(PoseStamped, topics.pad_pose_topic(s), 10) for s in SIDES}
+        self.pub_running = {s: self.create_publisher(Bool, topics.program_running_topic(s), LATCHED_QOS) for s in SIDES}
+        self.pub_scaling = {s: self.create_publisher(Float64, topics.speed_scaling_topic(s), 10) for s in SIDES}
         self._running_sent: dict[str, bool | None] = {s: None for s in SIDES}
         for s in SIDES:
             for name, call in (("zero_ftsensor", DriverArm.zero_ftsensor),
                                ("hand_back_control", DriverArm.hand_back_control),
                                ("stop", DriverArm.dashboard_stop), ("play", DriverArm.dashboard_play)):
-                self.create_service(Trigger, driver_service(s, name),
+                self.create_service(Trigger, topics.driver_service(s, name),
                                     lambda req, resp, s=s, name=name, call=call: self._on_trigger(s, name, call, resp))
         for s in SIDES:
-            self.create_subscription(Float64MultiArray, command_topic(s),
+            self.create_subscription(Float64MultiArray, topics.command_topic(s),
                                      lambda data, s=s: self._on_command(s, data), 10, raw=True)
-        self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
+        self.create_subscription(GraspPlan, topics.PLAN_TOPIC, self._on_plan, PLAN_QOS)
         self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in SIDES}
         self._ft: dict[str, cdr.WrenchStampedCodec] = {}
         self._cw = cdr.WrenchStampedCodec("world")

@@ -1,4 +1,4 @@
-"""Plan ⇄ GraspPlan conversion (issue 2): lossless round trip and clear errors.
+"""Plan ⇄ GraspPlan conversion: lossless round trip and clear errors.
 
 The plans here are synthetic (numpy): these tests check the translation, not planning. How fast the
 conversion is, is measured by benchmarks/convert_bench.py, not asserted here.

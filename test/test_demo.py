@@ -1,4 +1,4 @@
-"""``dual-grasp demo`` end to end (issue 6): in one process (lockstep and realtime) and as processes.
+"""``dual-grasp demo`` end to end: in one process (lockstep and realtime) and as processes.
 
 Interrupting a run (SIGINT, SIGTERM, SIGKILL) is tested in test_robustness_demo.py. Short runs: the
 3d1 motion planned with 20 intervals, 0.2-0.3 s of hold. The in-process run's bag is read with

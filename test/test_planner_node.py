@@ -1,4 +1,4 @@
-"""planner_node in-process (issue 2): the planner node and a client node in one executor.
+"""planner_node in-process: the planner node and a client node in one executor.
 
 Real PlanGrasp calls on small problems (N = 12 shooting intervals, ~1 s each): the typed
 response, the transient-local plan topic, the busy answer, and one-line errors that name

@@ -1,4 +1,4 @@
-"""planner_node as a user starts it (issue 2): its console script in a subprocess, over DDS.
+"""planner_node as a user starts it: its console script in a subprocess, over DDS.
 
 ``planner_node --ros-args --params-file config/planner.yaml -p intervals:=12`` is called
 through PlanGrasp from this process; SIGINT and SIGTERM end it cleanly with exit code 0,

@@ -1,4 +1,4 @@
-"""Robustness row 11 (issue 7, docs/robustness.md): property-based fuzzing of the parsers.
+"""Robustness row 11 (docs/robustness.md): property-based fuzzing of the parsers.
 
 Arbitrary and mutated data into the YAML loaders (``scene_from_dict``, ``Path.from_dict``), the
 path class (any degree, knots and evaluation point) and the plan parsers (``Plan.from_dict``,

@@ -1,4 +1,4 @@
-"""Robustness rows 1, 4, 5, 8, 10 and 12 through the nodes (issue 7, docs/robustness.md).
+"""Robustness rows 1, 4, 5, 8, 10 and 12 through the nodes (docs/robustness.md).
 
 Real planner_node / admittance_node objects and client/probe nodes in one executor, talking
 over DDS on loopback: PlanGrasp answers to bad, oversized and failing requests; 20 concurrent

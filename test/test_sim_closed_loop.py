@@ -1,4 +1,4 @@
-"""Closed loop (issue 5): planner → both admittance controllers → MuJoCo, no ROS, no mocks.
+"""Closed loop: planner → both admittance controllers → MuJoCo, no ROS, no mocks.
 
 A short 6D motion planned with the default limit-surface model is carried without slipping and
 with the planned normal forces; the same motion squeezed at 8 N drops the box; a plan made with

@@ -1,4 +1,4 @@
-"""Closed loop over ROS topics in lockstep (issue 5): fake_hardware_node + two admittance_nodes in one
+"""Closed loop over ROS topics in lockstep: fake_hardware_node + two admittance_nodes in one
 EventsExecutor hold a squeezed box at the planned force after the support is removed."""
 
 from __future__ import annotations

@@ -21,9 +21,11 @@ if TYPE_CHECKING:
 
 
 def _add_fidelity_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fidelity", choices=("ur10e", "ideal"), default="ur10e",
-                   help="fake hardware: two UR10e under two UR drivers (default), or ideal (one clock, perfect "
-                        "sensors, instant actuators)")
+    # the profile names are sim.driver.PROFILES, checked there (importing it here would load MuJoCo for every
+    # command)
+    p.add_argument("--fidelity", default="ur10e",
+                   help="fake hardware: ur10e, two UR10e under two UR drivers (default), or ideal (one clock, "
+                        "perfect sensors, instant actuators)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the fidelity profile's random draws (default 0)")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:SIDE[@T][+DURATION]",
                    help="inject a fault (repeatable; docs/fidelity.md), e.g. stall:left@1.0+80ms")

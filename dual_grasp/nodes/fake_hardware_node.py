@@ -71,13 +71,12 @@ from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.interfaces import LATCHED_QOS, PLAN_QOS
 from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
-from dual_grasp.sim.driver import DriverArm, fidelity_profile, node_overrides
+from dual_grasp.sim.driver import PROFILES, DriverArm, fidelity_profile, node_overrides
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
-PROFILES = ("ur10e", "ideal")
 PERIOD = 0.002  # s, one physics step
 PAD_DECIMATION = 5  # /sim/<side>/pad_pose every 5th step (100 Hz)
 NODE_NAME = "fake_hardware_node"

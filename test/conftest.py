@@ -12,6 +12,11 @@ import ctypes.util
 import os
 import random
 
+import pytest
+
+from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.model.scene import Scene, load_scene
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 200))
 
@@ -25,3 +30,15 @@ def offscreen_gl_missing() -> str | None:
     if library is not None and ctypes.util.find_library(library) is None:
         return f"lib{library} is not installed (MUJOCO_GL={backend})"
     return None
+
+
+@pytest.fixture(scope="session")
+def scene() -> Scene:
+    """The shipped scene (config/scene.yaml); frozen, so one for the whole run."""
+    return load_scene()
+
+
+@pytest.fixture(scope="session")
+def gains() -> AdmittanceGains:
+    """The shipped admittance gains (config/admittance.yaml); frozen."""
+    return load_gains()

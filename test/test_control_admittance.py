@@ -12,24 +12,15 @@ import yaml
 from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.control import gains as gains_mod
 from dual_grasp.control.admittance import AdmittanceController, State
-from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import Arm
-from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.model.scene import SIDES
 from dual_grasp.resources import config_path
 
 DT = 0.002
 ZERO = np.zeros(6)
 
 
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
-
-
-@pytest.fixture(scope="module")
-def gains():
-    return load_gains()
 
 
 @pytest.fixture(scope="module")

@@ -9,23 +9,13 @@ import numpy as np
 import pytest
 
 from dual_grasp.app.closed_loop import hold_plan
-from dual_grasp.control.gains import load_gains
 from dual_grasp.control.supervisor import LastingCondition, State, Supervisor, input_fault, smoothstep, start_fault
 from dual_grasp.model.grasp import static_fp_min
-from dual_grasp.model.scene import load_scene
 
 Q = np.zeros(6)
 W = np.zeros(6)
 
 
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
-
-
-@pytest.fixture(scope="module")
-def gains():
-    return load_gains()
 
 
 @pytest.fixture(scope="module")

@@ -24,14 +24,10 @@ from dual_grasp.model.grasp import (
     torsion_ratio,
 )
 from dual_grasp.model.path import ObjectMotion, rot_xyz
-from dual_grasp.model.scene import Scene, load_scene
+from dual_grasp.model.scene import Scene
 
 RNG = np.random.default_rng(7)
 
-
-@pytest.fixture(scope="module")
-def scene() -> Scene:
-    return load_scene()
 
 
 def random_motion(n: int) -> ObjectMotion:

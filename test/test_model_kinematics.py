@@ -12,14 +12,10 @@ from dual_grasp.errors import ReachabilityError
 from dual_grasp.model.kinematics import UR10E_DH, Arm, nearest_solution, track_ik
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path, rot_xyz
-from dual_grasp.model.scene import Scene, load_scene
+from dual_grasp.model.scene import Scene
 
 RNG = np.random.default_rng(11)
 
-
-@pytest.fixture(scope="module")
-def scene() -> Scene:
-    return load_scene()
 
 
 @pytest.fixture(scope="module", params=["left", "right"])

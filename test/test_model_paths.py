@@ -9,14 +9,10 @@ from dual_grasp.model.grasp import contact_forces, friction_ratio, static_fp_min
 from dual_grasp.model.kinematics import Arm, track_ik
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import available_motions, motion_path
-from dual_grasp.model.scene import Scene, load_scene
+from dual_grasp.model.scene import Scene
 
 MOTIONS = ["3d1", "3d2", "6d1", "6d2"]
 
-
-@pytest.fixture(scope="module")
-def scene() -> Scene:
-    return load_scene()
 
 
 def test_all_four_are_shipped() -> None:

@@ -20,7 +20,6 @@ from dual_grasp.model import grasp
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path, motion_path
-from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
 from dual_grasp.planning.bound import convex_bound, warm_start
 from dual_grasp.planning.ocp import ReducedOcp
@@ -32,10 +31,6 @@ N_SMALL = 24
 MOTION = "6d1"
 FAST = PlanOptions(intervals=N_SMALL, refine=False)  # uniform grid only: keeps the suite quick
 
-
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
 
 
 @pytest.fixture(scope="module")

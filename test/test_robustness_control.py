@@ -16,7 +16,6 @@ from dual_grasp.control.stop import jerk_limited_stop
 from dual_grasp.model.grasp import static_fp_min
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.path import Path
-from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
 
 DT = 0.002
@@ -27,10 +26,6 @@ SHORT = {
     "angle_control_points": [[0, 0, 0], [0.1, 0, 0.05], [0.2, 0.1, 0.1], [0.15, 0.1, 0.2], [0.1, 0.05, 0.2]],
 }  # fmt: skip
 
-
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,6 @@ import pytest
 from dual_grasp.app.closed_loop import run_closed_loop, with_constant_fp
 from dual_grasp.control.gains import load_gains
 from dual_grasp.model.path import Path
-from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
 
 PATH = {
@@ -25,10 +24,6 @@ PATH = {
     "knots": None,
 }
 
-
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
 
 
 @pytest.fixture(scope="module")

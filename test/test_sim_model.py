@@ -12,16 +12,12 @@ from dual_grasp.app.closed_loop import hold_plan, run_closed_loop
 from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH, Arm
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.model.scene import SIDES
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 from dual_grasp.sim.simulator import Simulator, SimulatorWarning
 
 R0 = np.array([0.6, 0.0, 0.4])
 
-
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene()
 
 
 @pytest.fixture(scope="module")

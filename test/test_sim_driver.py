@@ -431,3 +431,9 @@ def test_same_seed_same_output_other_seed_other_output():
     assert not np.array_equal(_recording(11, "left"), _recording(11, "right"))
     # the readings do not depend on whether the stamps were asked for
     assert np.array_equal(_recording(11)[:, :12], _recording(11, with_stamps=False))
+
+
+def test_frame_fault_gives_the_pre_3_8_driver_frame_id():
+    healthy = DriverArm(fidelity_profile("ur10e", 0), "left", QD_HW, TOOL_MASS)
+    wrong = DriverArm(fidelity_profile("ur10e", 0), "left", QD_HW, TOOL_MASS, wrong_frame=True)
+    assert healthy.frame_id == "left_tool0_controller" and wrong.frame_id == "left_tool0"

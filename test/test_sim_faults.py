@@ -24,6 +24,7 @@ from dual_grasp.sim.faults import KINDS, Fault, FaultSchedule, parse_fault, pars
     ("stall:left@1e+0+5ms", "stall", "left", 1.0, 0.005),
     ("sign:left", "sign", "left", None, None),
     ("tare_fail:right", "tare_fail", "right", None, None),
+    ("frame:left", "frame", "left", None, None),
     ("  sign:right  ", "sign", "right", None, None),
 ])
 def test_every_form(spec, kind, side, t, duration):
@@ -82,7 +83,7 @@ def test_not_a_string():
 
 def test_every_kind_has_a_form():
     written = {"protective_stop:left@0", "program_stop:left@0", "stall:left@0+1", "kill:left@0", "sign:left",
-               "tare_fail:left"}
+               "tare_fail:left", "frame:left"}
     assert {parse_fault(s).kind for s in written} == set(KINDS)
 
 
@@ -126,9 +127,10 @@ def test_schedule_fault_before_the_first_step_acts_at_once():
 
 
 def test_schedule_from_start_flags():
-    sch = FaultSchedule(["sign:right", "sign:right", "tare_fail:left"])
+    sch = FaultSchedule(["sign:right", "sign:right", "tare_fail:left", "frame:right"])
     assert sch.wrench_sign("right") == -1.0 and sch.wrench_sign("left") == 1.0  # repeats do not flip back
     assert sch.tare_fail("left") and not sch.tare_fail("right")
+    assert sch.wrong_frame("right") and not sch.wrong_frame("left")
     assert FaultSchedule().wrench_sign("left") == 1.0 and not FaultSchedule().tare_fail("left")
     assert all(isinstance(f, Fault) for f in sch.faults)
 

@@ -138,7 +138,8 @@ def run_closed_loop(
     profile = profile or fidelity_profile("ideal")
     faults = faults or FaultSchedule()
     arms = {side: DriverArm(profile, side, scene.qd_hw_max, *sim.tool(side), scene.g_vec, dt,
-                            faults.wrench_sign(side), faults.tare_fail(side)) for side in SIDES}
+                            faults.wrench_sign(side), faults.tare_fail(side),
+                            faults.wrong_frame(side)) for side in SIDES}
     s_prev = -math.inf
     t_e = float(smp.t[-1] - smp.t[0])
     steps = int(math.ceil((t_start + t_e + hold_time) / dt))

@@ -185,7 +185,8 @@ class FakeHardwareNode(Node):
         for s in SIDES:
             mass, com = self.sim.tool(s)
             self.arms[s] = DriverArm(self.profile, s, self.scene.qd_hw_max, mass, com, self.scene.g_vec, PERIOD,
-                                     self.faults.wrench_sign(s), self.faults.tare_fail(s))
+                                     self.faults.wrench_sign(s), self.faults.tare_fail(s),
+                                     self.faults.wrong_frame(s))
             self._ft[s] = cdr.WrenchStampedCodec(self.arms[s].frame_id)
         self._t0 = time.time() if self.mode == "realtime" else 0.0
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec

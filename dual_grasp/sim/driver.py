@@ -279,6 +279,7 @@ class DriverArm:
     dt : s, the control cycle and physics step (0.002 at 500 Hz).
     wrench_sign : +1, or −1 under a ``sign`` fault (the whole reading flipped).
     tare_fail : True under a ``tare_fail`` fault (``zero_ftsensor`` fails and changes nothing).
+    wrong_frame : True under a ``frame`` fault (the wrench's ``frame_id`` is a pre-3.8.0 driver's ``<side>_tool0``).
 
     Attributes
     ----------
@@ -298,7 +299,7 @@ class DriverArm:
     def __init__(self, profile: FidelityProfile, side: str, qd_limit: Sequence[float] | np.ndarray,
                  tool_mass: float, tool_com: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
                  gravity: Sequence[float] | np.ndarray = (0.0, 0.0, -9.81), dt: float = 0.002,
-                 wrench_sign: float = 1.0, tare_fail: bool = False) -> None:
+                 wrench_sign: float = 1.0, tare_fail: bool = False, wrong_frame: bool = False) -> None:
         if side not in SIDES:
             raise ConfigError("side", f"must be {' | '.join(SIDES)}, got {side!r}")
         qd_limit = np.asarray(qd_limit, dtype=float)
@@ -316,6 +317,7 @@ class DriverArm:
         self.dt = float(dt)
         self._sign = float(wrench_sign)
         self._tare_fail = bool(tare_fail)
+        self._wrong_frame = bool(wrong_frame)
         self._qd_safety = p.joint_speed_factor * qd_limit
         self._tool_mass = float(tool_mass)
         self._tool_com = np.asarray(tool_com, dtype=float).reshape(3)
@@ -361,7 +363,10 @@ class DriverArm:
     # ------------------------------------------------------------------------------------- properties
     @property
     def frame_id(self) -> str:
-        """``frame_id`` of the wrench: the driver's (>= 3.8.0) on ``ur10e``, the simulator's palm on ``ideal``."""
+        """``frame_id`` of the wrench: the driver's (>= 3.8.0) on ``ur10e``, the simulator's palm on ``ideal``;
+        a pre-3.8.0 driver's ``<side>_tool0`` under a ``frame`` fault."""
+        if self._wrong_frame:
+            return f"{self.side}_tool0"
         return f"{self.side}_tool0_controller" if self.profile.name == "ur10e" else f"{self.side}_palm"
 
     @property

@@ -5,7 +5,7 @@ Grammar (one fault per string, the flag repeatable)::
     KIND:SIDE[@T][+DURATION]
 
 - KIND: ``protective_stop``, ``program_stop``, ``stall``, ``kill`` (timed: need ``@T``), ``sign``,
-  ``tare_fail`` (act from the start: take no ``@T``).
+  ``tare_fail``, ``frame`` (act from the start: take no ``@T``).
 - SIDE: ``left`` or ``right``.
 - T: s of plan time (s = 0 at the plan's stamp; negative = during the pre-squeeze), e.g. ``@0.5``, ``@-0.2``.
 - DURATION: only ``stall`` lasts, and needs it: ``+0.08`` (s), ``+0.08s`` or ``+80ms``; > 0.
@@ -14,7 +14,9 @@ What each kind does: ``protective_stop`` — the arm's protective stop at T; ``p
 external-control program stops at T (as ``dashboard_client/stop``); ``stall`` — that arm's joint-state
 and wrench streams stop for DURATION from T; ``kill`` — the demo SIGKILLs that arm's controller at T
 (``--processes`` mode); ``sign`` — the arm's wrench reading has its sign flipped from the start;
-``tare_fail`` — ``zero_ftsensor`` answers success=false and leaves the bias.
+``tare_fail`` — ``zero_ftsensor`` answers success=false and leaves the bias; ``frame`` — the arm's
+wrench carries the ``frame_id`` of a driver before 3.8.0 (``<side>_tool0``), as a wrong driver or TCP
+set-up would.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from dual_grasp.model.scene import SIDES
 __all__ = ["KINDS", "Fault", "FaultSchedule", "parse_fault", "parse_faults"]
 
 TIMED: tuple[str, ...] = ("protective_stop", "program_stop", "stall", "kill")
-FROM_START: tuple[str, ...] = ("sign", "tare_fail")
+FROM_START: tuple[str, ...] = ("sign", "tare_fail", "frame")
 LASTING: tuple[str, ...] = ("stall",)
 KINDS: tuple[str, ...] = TIMED + FROM_START
 
@@ -156,6 +158,10 @@ class FaultSchedule:
     def tare_fail(self, side: str) -> bool:
         """True when that arm's ``zero_ftsensor`` fails."""
         return bool(self._of(side, "tare_fail"))
+
+    def wrong_frame(self, side: str) -> bool:
+        """True when a ``frame`` fault gives that arm's wrench the wrong ``frame_id``."""
+        return bool(self._of(side, "frame"))
 
     def stalled(self, side: str, s: float) -> bool:
         """True while that arm's joint-state and wrench streams are stalled at plan time ``s`` (s)."""

@@ -1,6 +1,7 @@
 # dual_grasp scene: the box, the palms, friction, limits, cost weights and the two UR10e bases.
 # Values are DESIGN.md's "Conventions" (paper: Di Leva et al. 2024, §5). SI units throughout.
-# Loaded by dual_grasp.model.scene.load_scene(); every key is required, unknown keys are errors.
+# Loaded by dual_grasp.model.scene.load_scene(); every key is required, unknown keys are errors, except the
+# optional uncertainty: section at the end.
 
 box:
   size: [0.200, 0.122, 0.230]     # m, extent along x_b, y_b (grasp axis, = width w_b), z_b
@@ -34,6 +35,16 @@ limits:
 weights:
   k1: 10.0                        # s/N, weight of f_p in the cost (eq 29a)
   k2: 0.01                        # s/(u unit)^2, weight of u^T u in the cost (eq 29a)
+
+# The boxes a robust plan (dual-grasp plan --robust) must hold: optional, every key optional; a key left out
+# is the value above (no tracking error). Ranges are [lowest, highest]; docs/planner.md "Robust plans".
+uncertainty:
+  mass: [1.8, 2.2]                # kg, m_b of the SKU's boxes; the inertia scales with the mass
+  e_x: [0.02, 0.04]               # m, COM offset along x_l (eq 16): the fill sits off the palm centre
+  e_y: [-0.01, 0.01]              # m, COM offset along y_l (eq 16)
+  mu: [0.48, 0.5317]              # 1, friction coefficient, worn to new rubber; each box uses mu* = safety_factor * mu
+  tracking_error: 0.05            # 1, the applied squeeze is f_p * (1 +/- this): the controllers' force error,
+                                  #   covering the ur10e F/T sensors' common-mode calibration error
 
 robots:
   # base: pose of each arm's DH frame 0 (UR base_link, z up) in F_0 = xyz [m] + rotation [1].

@@ -19,6 +19,7 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import FRICTION_MODELS, torsional_mu
+from dual_grasp.model.uncertainty import RANGES, UncertaintySet, member_scene
 from dual_grasp.resources import config_path, read_yaml
 
 SIDES: tuple[str, str] = ("left", "right")
@@ -178,6 +179,7 @@ class Scene:
     ----------
     left, right : the two robots.
     source : where the values came from (file path or "<dict>").
+    uncertainty : the boxes a robust plan must hold (YAML ``uncertainty:``, optional; docs/planner.md), or None.
     """
 
     mass: float = param("box.mass", (), "kg", "m_b, the box mass", gt=0.0,
@@ -216,6 +218,7 @@ class Scene:
     left: RobotSetup = dataclasses.field()
     right: RobotSetup = dataclasses.field()
     source: str = "<dict>"
+    uncertainty: UncertaintySet | None = None
 
     def __post_init__(self) -> None:
         for name, p in PARAMS.items():
@@ -326,6 +329,27 @@ class Scene:
                 raise ConfigError(f"robots.{side}.rotation", "the base must be a rigid transform (rotation matrix)")
             if not np.all(np.isfinite(robot.home_q)):
                 raise ConfigError(f"robots.{side}.home_q", "must be 6 finite joint angles (rad)")
+        if self.uncertainty is not None:
+            self._validate_uncertainty(self.uncertainty)
+
+    def _validate_uncertainty(self, u: UncertaintySet) -> None:
+        """Each range against its declaration, lo <= hi, and every corner box a valid scene."""
+        if not isinstance(u, UncertaintySet):
+            raise ConfigError("uncertainty", f"must be an UncertaintySet, got {type(u).__name__}")
+        for p in UNCERTAINTY_PARAMS:
+            value = getattr(u, p.key.split(".")[1])
+            p.check(np.asarray(value, dtype=float) if p.shape else value)
+            if p.shape and not value[0] <= value[1]:
+                raise ConfigError(p.key, f"the range [{value[0]:g}, {value[1]:g}] is empty "
+                                                          "(inverted); give [lowest, highest]")
+        for member in u.corners():
+            try:
+                member_scene(self, member)
+            except ConfigError as exc:
+                key = {_key("mass"): "mass", _key("mu"): "mu"}.get(exc.field, "e_x" if u.e_x[0] != u.e_x[1] else "e_y")
+                raise ConfigError(f"uncertainty.{key}", f"its corner box (m_b = {member.mass:g} kg, e_x = "
+                                  f"{member.e_x:g} m, e_y = {member.e_y:g} m, mu = {member.mu:g}) is not a valid "
+                                  f"scene: {exc}") from None
 
     def _validate_disc_on_face(self, grasp_axis: int) -> None:
         """The contact disc of radius R around E must stay inside the pressed face."""
@@ -339,6 +363,21 @@ class Scene:
                                   f"{e_b[axis]:+.3f} m leaves the {2 * half:.3f} m face along box axis "
                                   f"{'xyz'[axis]}; keep |offset| + {_key('contact_radius')} <= {half:.3f} m")
 
+
+# The keys of the optional ``uncertainty:`` section (each a [lo, hi] range, or the squeeze error); a key
+# left out is the scene's own value (a range of one point, or no tracking error).
+UNCERTAINTY_PARAMS: tuple[Param, ...] = (
+    Param("uncertainty.mass", (2,), "kg", "range of m_b; Θ_B scales with the mass", gt=0.0,
+          why="every box has a positive mass (kg)"),
+    Param("uncertainty.e_x", (2,), "m", "range of the COM offset e_x along x_l (eq 16)"),
+    Param("uncertainty.e_y", (2,), "m", "range of the COM offset e_y along y_l (eq 16)"),
+    Param("uncertainty.mu", (2,), "1", "range of the friction coefficient μ; each box uses μ* = safety_factor·μ",
+          gt=0.0,
+          why="the palms hold the box by friction alone; give the worn and the new rubber's coefficients"),
+    Param("uncertainty.tracking_error", (), "1", "ε, relative error of the applied squeeze: f_p·(1 ± ε)",
+          ge=0.0, le=0.5,
+          why="a controller that misses the squeeze by half or more does not track it; give e.g. 0.05"),
+)
 
 PARAMS: dict[str, Param] = {f.name: f.metadata["param"] for f in dataclasses.fields(Scene) if "param" in f.metadata}
 """Scene field name → its declaration, in field order."""
@@ -374,6 +413,27 @@ def _yaml_tree() -> dict[str, Any]:
         node.setdefault(leaf, []).append((name, p))
     tree["robots"] = {side: {p.key: p for p in ROBOT_PARAMS} for side in SIDES}
     return tree
+
+
+def uncertainty_from_dict(d: Any, fields: Mapping[str, Any]) -> UncertaintySet:
+    """The ``uncertainty:`` section (every key optional), missing ranges filled from the scene ``fields``.
+
+    An absent or empty (null) section means no set: ``--robust`` then refuses to plan.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``uncertainty.<key>`` for an unknown key or a mistyped value (ranges are checked by the Scene).
+    """
+    spec = {p.key.split(".")[1]: p for p in UNCERTAINTY_PARAMS}
+    if not isinstance(d, Mapping):
+        raise ConfigError("uncertainty", f"must be a mapping with optional keys {', '.join(spec)}")
+    for key in d:
+        if key not in spec:
+            raise ConfigError(f"uncertainty.{key}", f"unknown key; allowed here: {', '.join(spec)}")
+    values = {k: _parse(d[k], p, p.shape, f"uncertainty.{k}") for k, p in spec.items() if k in d}
+    ranges = {k: tuple(float(x) for x in values[k]) if k in values else (fields[k], fields[k]) for k in RANGES}
+    return UncertaintySet(**ranges, tracking_error=float(values.get("tracking_error", 0.0)))
 
 
 def _check_keys(d: Any, expected: Mapping[str, Any], where: str) -> None:
@@ -445,6 +505,10 @@ def scene_from_dict(d: dict, source: str = "<dict>") -> Scene:
         Naming the dotted key (e.g. ``box.mass``) that is missing, mistyped, unknown or non-physical.
     """
     tree = _yaml_tree()
+    uncertainty = None
+    if isinstance(d, Mapping) and "uncertainty" in d:  # the one optional section
+        d = dict(d)
+        uncertainty = d.pop("uncertainty")
     _check_keys(d, tree, "")
     fields: dict[str, Any] = {}
 
@@ -477,6 +541,8 @@ def scene_from_dict(d: dict, source: str = "<dict>") -> Scene:
         fields[side] = RobotSetup(name=side, base=base, tool=tool, home_q=r["home_q"])
     if fields["inertia"] is None:
         fields["inertia"] = uniform_box_inertia(max(fields["mass"], 0.0), fields["box_size"])
+    if uncertainty is not None:
+        fields["uncertainty"] = uncertainty_from_dict(uncertainty, fields)
     return Scene(**fields, source=source)
 
 

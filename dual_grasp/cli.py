@@ -54,6 +54,8 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cold", action="store_true", help="start IPOPT from the plain guess, not the convex bound")
     p.add_argument("--uniform", action="store_true", help="keep the uniform time grid (skip freeing switching times)")
     p.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit (default 1000)")
+    p.add_argument("--robust", action="store_true",
+                   help="hold every box of the scene's uncertainty: section (mass, COM, mu ranges, squeeze error)")
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -67,7 +69,7 @@ def _plan(args: argparse.Namespace) -> int:
     path = motion_path(args.motion) if args.motion else load_path(args.path)
     opts = PlanOptions(
         friction_model=args.friction, k1=args.k1, k2=args.k2, intervals=args.intervals, warm_start=not args.cold,
-        refine=not args.uniform, max_iter=args.max_iter,
+        refine=not args.uniform, max_iter=args.max_iter, robust=args.robust,
     )
     plan = plan_grasp(scene, path, args.fp_mode, opts, progress=lambda msg: print(f"  {msg}", flush=True))
     out = FsPath(args.out)

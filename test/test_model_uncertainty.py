@@ -36,7 +36,7 @@ def test_missing_keys_are_the_scene_values(scene_dict):
     s = scene_from_dict(_with(scene_dict, {"mass": [1.9, 2.1]}))
     u = s.uncertainty
     assert u.e_x == (s.e_x, s.e_x) and u.mu == (s.mu, s.mu) and u.tracking_error == 0.0
-    assert len(u.corners()) == 2 and len(u.binding_corners()) == 2
+    assert len(u.corners()) == 2 and len(u.binding_corners()) == 1
 
 
 def test_no_section_means_no_set(scene_dict):
@@ -70,8 +70,8 @@ def test_corners_and_binding_corners(scene):
     corners = u.corners()
     assert len(corners) == 32 and len({tuple(m.to_dict().values()) for m in corners}) == 32
     binding = u.binding_corners()
-    assert len(binding) == 8
-    assert all(m.mu == 0.48 and m.squeeze == pytest.approx(0.95) for m in binding)
+    assert len(binding) == 4
+    assert all(m.mass == 2.2 and m.mu == 0.48 and m.squeeze == pytest.approx(0.95) for m in binding)
 
 
 def test_sample_is_seeded_and_inside(scene):

@@ -3,6 +3,10 @@
 A :class:`Plan` is what the planner returns and what the controllers execute: the optimal
 motion law and squeeze sampled on a uniform time grid (at most 4 ms), with everything a
 controller or an analysis needs to use it without the scene or path files.
+
+A robust plan records ``extras.robust = true``, the set it holds (``extras.uncertainty``, as
+:meth:`UncertaintySet.to_dict`) and its re-check (``extras.robust_check``); extras travel in the
+GraspPlan message's ``extras_json``, and plans without them (older ones) read as not robust.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import FRICTION_MODELS
+from dual_grasp.model.uncertainty import RANGES, UncertaintySet
 
 SCHEMA = "dual_grasp.plan/1"
 FP_MODES = ("constant", "variable")
@@ -131,6 +136,17 @@ class Plan:
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def robust(self) -> bool:
+        """True when the plan holds every box of :attr:`uncertainty` (``extras.robust``)."""
+        return bool(self.extras.get("robust", False))
+
+    @property
+    def uncertainty(self) -> UncertaintySet | None:
+        """The set a robust plan holds (``extras.uncertainty``), None for a plan of one box."""
+        u = self.extras.get("uncertainty")
+        return None if u is None else UncertaintySet.from_dict(u)
+
+    @property
     def dt(self) -> float:
         """Sample period (s) of the uniform grid."""
         t = self.samples.t
@@ -190,6 +206,10 @@ class Plan:
             )
         samples = parse_samples(_get(d, "samples", dict))
         t_e = _finite(d.get("t_e"), "t_e")
+        extras = d.get("extras") or {}
+        if not isinstance(extras, dict):
+            raise ConfigError("extras", f"must be an object, got {type(extras).__name__}")
+        _check_robust(extras)
         return cls(
             motion=_get(d, "motion", str),
             fp_mode=fp_mode,
@@ -200,7 +220,7 @@ class Plan:
             robots=robots,
             path=_get(d, "path", dict),
             samples=samples,
-            extras=d.get("extras") or {},
+            extras=extras,
         )
 
     @classmethod
@@ -274,6 +294,22 @@ def _array(v: Any, shape: tuple[int, ...], key: str) -> np.ndarray:
     if a.shape != shape or not np.all(np.isfinite(a)):
         raise ConfigError(key, f"must be a finite array of shape {shape}")
     return a
+
+
+def _check_robust(extras: dict[str, Any]) -> None:
+    """``extras.robust`` a bool and ``extras.uncertainty`` a set of finite [lo, hi] ranges, when present."""
+    if not isinstance(extras.get("robust", False), bool):
+        raise ConfigError("extras.robust", f"must be true or false, got {extras['robust']!r:.40}")
+    u = extras.get("uncertainty")
+    if u is None:
+        return
+    if not isinstance(u, dict):
+        raise ConfigError("extras.uncertainty", "must be an object with the set's ranges")
+    for key in RANGES:
+        lo, hi = _array(u.get(key), (2,), f"extras.uncertainty.{key}")
+        if lo > hi:
+            raise ConfigError(f"extras.uncertainty.{key}", f"the range [{lo:g}, {hi:g}] is inverted")
+    _finite(u.get("tracking_error"), "extras.uncertainty.tracking_error")
 
 
 _PARAM_SHAPES = {"inertia": (3, 3), "R_bl": (3, 3), "qd_max": (6,), "u_max": (2,)}

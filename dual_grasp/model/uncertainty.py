@@ -74,12 +74,16 @@ class UncertaintySet:
         return [Member(*v) for v in itertools.product(*axes)]
 
     def binding_corners(self) -> list[Member]:
-        """The vertices the planner imposes: (m, e_x, e_y) corners at the smallest μ and δ = −ε (≤ 8).
+        """The vertices the planner imposes: the (e_x, e_y) corners of the heaviest, most slippery box at the
+        smallest applied squeeze (≤ 4).
 
         With the palms pushing (f_N > 0) a cone ‖w(μ)∘x‖ ≤ f_N has w ∝ 1/μ, so it is tightest at the
-        smallest μ; the squeeze adds to f_N only, so it is tightest at the smallest applied squeeze.
+        smallest μ; the squeeze adds to f_N only, so it is tightest at the smallest applied squeeze; and
+        every other term of the contact forces is proportional to m_b (Θ_B scales with it), so a cone
+        reads m_b·c ≤ f_p(1 + δ) with c independent of m_b: tightest at the largest mass.
         """
-        return [m for m in self.corners() if m.mu == self.mu[0] and m.squeeze == 1.0 - self.tracking_error]
+        return [m for m in self.corners()
+                if m.mass == self.mass[1] and m.mu == self.mu[0] and m.squeeze == 1.0 - self.tracking_error]
 
     def sample(self, n: int, seed: int = 0) -> list[Member]:
         """``n`` members drawn uniformly from the set (ranges and δ), reproducibly from ``seed``."""

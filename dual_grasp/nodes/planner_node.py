@@ -206,7 +206,7 @@ class PlannerNode(Node):
             friction_model=request.friction_model or d.friction_model,
             k1=request.k1 if request.k1 >= 0 else d.k1,
             k2=request.k2 if request.k2 >= 0 else d.k2,
-            intervals=request.intervals or d.intervals, max_iter=d.max_iter,
+            intervals=request.intervals or d.intervals, max_iter=d.max_iter, robust=request.robust,
         )  # fmt: skip
         start_delay = request.start_delay if request.start_delay >= 0 else d.start_delay
         return Request(label, path, request.fp_mode or d.fp_mode, options, start_delay, request.publish)

@@ -12,10 +12,16 @@ only consume them.
 
 The fine-grid ratios are evaluated from the plan's samples, which the planner computes with the
 math core on the sampled motion, not from the coefficient table.
+
+A robust plan (docs/planner.md, "Robust plans") holds several boxes at once: the table then has one
+block of the 8 channels per box (:class:`ChannelBlock`: a member scene of the uncertainty set and the
+squeeze it gets), each block with its own friction cones at its own μ*, and the friction re-check
+covers every member of the set it was given. A plan for the scene alone is the one-block case.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -25,9 +31,10 @@ import numpy as np
 from dual_grasp.model import grasp, kinematics
 from dual_grasp.model.friction import friction_model
 from dual_grasp.model.palms import palm_motion
-from dual_grasp.model.path import Path
+from dual_grasp.model.path import ObjectMotion, Path, rot_xyz
 from dual_grasp.model.plan import PlanSamples
 from dual_grasp.model.scene import Scene
+from dual_grasp.model.uncertainty import Member, held_motion, member_scene
 
 SIDES = ("left", "right")
 # Force channels per sample: the contact forces projected on F_l and the contact torsions.
@@ -49,12 +56,12 @@ def affine_channel(fb: Any, fa: Any, fc: Any, ff: Any, b: Any, a: Any, f_p: Any)
 
 def affine_channels(fb: Sequence[Any], fa: Sequence[Any], fc: Sequence[Any], ff: Sequence[Any],
                     b: Any, a: Any, f_p: Any) -> list[Any]:  # fmt: skip
-    """The 8 force channels in CHANNELS order (:func:`affine_channel` with 8 coefficients each)."""
-    return [affine_channel(fb[i], fa[i], fc[i], ff[i], b, a, f_p) for i in range(len(CHANNELS))]
+    """The 8·K force channels, CHANNELS order per block (:func:`affine_channel` with 8·K coefficients each)."""
+    return [affine_channel(fb[i], fa[i], fc[i], ff[i], b, a, f_p) for i in range(len(fb))]
 
 
 def point_channels(c: Any, sd: Any, sdd: Any, f_p: Any) -> list[Any]:
-    """The 8 channels at one point (CasADi) from its table row ``c`` (44) and ṡ, s̈, f_p.
+    """The 8·K channels at one point (CasADi) from its table row ``c`` (32·K + 12) and ṡ, s̈, f_p.
 
     ṡ² is formed per channel rather than shared: the exact derivatives then round exactly as the
     OCP's have always rounded, so a solve takes the same path (a shared node sums the adjoints
@@ -62,7 +69,7 @@ def point_channels(c: Any, sd: Any, sdd: Any, f_p: Any) -> list[Any]:
     optimum).
     """
     (fb, fa, fc, ff), _ = split_table(c)
-    return [affine_channel(fb[i], fa[i], fc[i], ff[i], sd**2, sdd, f_p) for i in range(len(CHANNELS))]
+    return [affine_channel(fb[i], fa[i], fc[i], ff[i], sd**2, sdd, f_p) for i in range(fb.shape[0])]
 
 
 def force_channels(forces: grasp.ContactForces) -> np.ndarray:
@@ -82,15 +89,39 @@ class Rows:
 
 
 @dataclass(frozen=True)
+class ChannelBlock:
+    """One box whose 8 force channels the constraints hold: its scene and the squeeze it gets.
+
+    Attributes
+    ----------
+    scene : the box (the planned scene, or a member scene of its uncertainty set).
+    member : that box as a member of the set, with the applied squeeze per planned newton (1 + δ).
+    """
+
+    scene: Scene
+    member: Member
+
+
+def nominal_block(scene: Scene) -> ChannelBlock:
+    """The planned scene's own box at the planned squeeze: the one block of a plan that is not robust."""
+    return ChannelBlock(scene, Member(scene.mass, scene.e_x, scene.e_y, scene.mu))
+
+
+def member_block(scene: Scene, member: Member) -> ChannelBlock:
+    """The block of one member of ``scene``'s uncertainty set."""
+    return ChannelBlock(member_scene(scene, member), member)
+
+
+@dataclass(frozen=True)
 class PathCoefficients:
-    """Constraint parameters on an s-grid (M points).
+    """Constraint parameters on an s-grid (M points), for K boxes.
 
     channels(s, ṡ, s̈, f_p) = fb·ṡ² + fa·s̈ + fc + ff·f_p, and q̇ = dq·ṡ.
 
     Attributes
     ----------
     s : (M,) grid in [0, 1].
-    fb, fa, fc, ff : (M, 8) force-channel coefficients (N, N m).
+    fb, fa, fc, ff : (M, 8·K) force-channel coefficients (N, N m), K blocks of CHANNELS.
     q : (M, 12) joint path [left, right] from the analytic IK branch of the home posture (rad).
     dq : (M, 12) q'(s) (rad per unit s).
     """
@@ -108,13 +139,14 @@ class PathCoefficients:
         return np.column_stack(affine_channels(self.fb.T, self.fa.T, self.fc.T, self.ff.T, sd**2, sdd, f_p))
 
     def table(self) -> np.ndarray:
-        """(M, 44) [fb, fa, fc, ff, dq] stacked, the interpolant's data (see :func:`split_table`)."""
+        """(M, 32·K + 12) [fb, fa, fc, ff, dq] stacked, the interpolant's data (see :func:`split_table`)."""
         return np.hstack([self.fb, self.fa, self.fc, self.ff, self.dq])
 
 
 def split_table(c: Any) -> tuple[Any, Any]:
-    """A row of :meth:`PathCoefficients.table` (44,) → ((fb, fa, fc, ff) of 8 each, dq (12,))."""
-    return (c[0:8], c[8:16], c[16:24], c[24:32]), c[32:44]
+    """A row of :meth:`PathCoefficients.table` (32·K + 12,) → ((fb, fa, fc, ff) of 8·K each, dq (12,))."""
+    k = (c.shape[0] - 12) // 4
+    return (c[0:k], c[k : 2 * k], c[2 * k : 3 * k], c[3 * k : 4 * k]), c[4 * k : 4 * k + 12]
 
 
 @dataclass(frozen=True)
@@ -127,11 +159,12 @@ class FrictionCone:
     name: str
     side: str
     terms: tuple[tuple[int, float], ...]  # (channel index, weight)
+    block: int = 0  # the channel block (box) it holds
 
     @property
     def normal(self) -> int:
         """Channel index of this palm's f_N."""
-        return CHANNELS.index(f"{self.side}_N")
+        return len(CHANNELS) * self.block + CHANNELS.index(f"{self.side}_N")
 
     def tangential_sq(self, ch: Sequence[Any]) -> Any:
         """Σ (w_i·c_i)², for numpy columns or CasADi scalars alike."""
@@ -148,15 +181,18 @@ def _cone_name(w: np.ndarray) -> str:
     return "torsion" if w[0] == w[1] == 0 else "limit surface"
 
 
-def friction_cones(scene: Scene, model: str) -> list[FrictionCone]:
-    """The no-slip cones (eqs 24-25, or the limit surface) of both palms for a friction model."""
+def friction_cones(scene: Scene, model: str, block: int = 0) -> list[FrictionCone]:
+    """The no-slip cones (eqs 24-25, or the limit surface) of both palms for a friction model.
+
+    ``block``: the channel block (box) of the table the cones read, for a robust plan.
+    """
     weights = friction_model(model).cone_weights(scene.mu_star, scene.mu_t_star)  # (k, 3) on [f_Tx, f_Ty, t_N]
     cones = []
     for side in SIDES:
-        idx = [CHANNELS.index(f"{side}_{c}") for c in ("Tx", "Ty", "tN")]
+        idx = [len(CHANNELS) * block + CHANNELS.index(f"{side}_{c}") for c in ("Tx", "Ty", "tN")]
         for w in weights:
             terms = tuple((i, float(wi)) for i, wi in zip(idx, w, strict=True) if wi != 0)
-            cones.append(FrictionCone(f"{side} {_cone_name(w)}", side, terms))
+            cones.append(FrictionCone(f"{side} {_cone_name(w)}", side, terms, block))
     return cones
 
 
@@ -168,12 +204,18 @@ class Friction:
     (:data:`dual_grasp.model.friction.FRICTION_MODELS`). Each cone is written as the smooth row
     (Σ(w_i c_i)² − (σ f_N)²)/scale² ≤ 0 with the push row σ f_N/scale ≥ 0; ``scale`` (N) keeps the
     rows of order one.
+
+    ``blocks`` are the boxes whose channels the cones hold (the scene's alone, or the corners of its
+    uncertainty set); ``members`` (robust plans only) are the boxes of the set the re-check covers on
+    the plan's samples, each with its squeeze error: the "friction" ratios are then the worst over them.
     """
 
     cones: tuple[FrictionCone, ...]
     scene: Scene
     model: str
     scale: float
+    blocks: tuple[ChannelBlock, ...] = ()
+    members: tuple[Member, ...] = ()
 
     def _pairs(self, ch: Sequence[Any]) -> list[tuple[Any, Any]]:
         """(cone row, push row) of every cone for the 8 channel values ``ch``."""
@@ -210,13 +252,47 @@ class Friction:
         need = [(np.sqrt(c.tangential_sq(cols)) - c.push(cols)) / c.push(dfdp) for c in self.cones]
         return np.max(need, axis=0)
 
+    def block_required_fp(self, coeffs: PathCoefficients, sd: np.ndarray, sdd: np.ndarray) -> np.ndarray:
+        """(K, M) :meth:`required_fp` of each block alone."""
+        out = []
+        for k in range(len(self.blocks) or 1):
+            part = dataclasses.replace(self, cones=tuple(c for c in self.cones if c.block == k))
+            out.append(part.required_fp(coeffs, sd, sdd))
+        return np.array(out)
+
     def recheck(self, samples: PlanSamples) -> dict[str, float]:
-        """Worst friction utilisation per palm on the samples (≤ 1 satisfied)."""
-        forces = grasp.ContactForces(
-            f_left=samples.f_left, f_right=samples.f_right, t_left_N=samples.t_left_N, t_right_N=samples.t_right_N
-        )
-        ratio = grasp.friction_ratio(forces, self.scene, self.model)
+        """Worst friction utilisation per palm on the samples (≤ 1 satisfied), over the set's members if any."""
+        if self.members:
+            ratio = self.member_ratios(samples, self.members).max(axis=1)
+        else:
+            forces = grasp.ContactForces(
+                f_left=samples.f_left, f_right=samples.f_right, t_left_N=samples.t_left_N,
+                t_right_N=samples.t_right_N,
+            )  # fmt: skip
+            ratio = grasp.friction_ratio(forces, self.scene, self.model)
         return {f"{side} friction": float(np.max(ratio[:, j])) for j, side in enumerate(SIDES)}
+
+    def member_ratios(self, samples: PlanSamples, members: Sequence[Member]) -> np.ndarray:
+        """(n, K, 2) friction utilisation of each member box [left, right] on the samples.
+
+        Each member is the box :func:`dual_grasp.model.uncertainty.member_scene` describes, held where
+        the planned palms are (:func:`dual_grasp.model.uncertainty.held_motion`) and squeezed with
+        ``member.squeeze``·f_p; it is judged with its own μ* (the scene's safety factor on its μ).
+        """
+        motion = sampled_motion(samples)
+        out = []
+        for m in members:
+            box = member_scene(self.scene, m)
+            forces = grasp.contact_forces(box, held_motion(self.scene, box, motion), samples.f_p * m.squeeze)
+            out.append(grasp.friction_ratio(forces, box, self.model))
+        return np.stack(out, axis=1)
+
+
+def sampled_motion(samples: PlanSamples) -> ObjectMotion:
+    """The object motion of a plan's samples (eqs 17-21); jerk and ω̈, which no force needs, are NaN."""
+    nan = np.full_like(samples.r, np.nan)
+    return ObjectMotion(s=samples.s, r=samples.r, rd=samples.rd, rdd=samples.rdd, rddd=nan, theta=samples.theta,
+                        R=rot_xyz(samples.theta), omega=samples.omega, omegad=samples.omegad, omegadd=nan)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -323,11 +399,19 @@ class PathConstraints:
                 **self.squeeze.recheck(samples), **self.jerk.recheck(u)}  # fmt: skip
 
 
-def path_constraints(scene: Scene, model: str, coeffs: PathCoefficients) -> PathConstraints:
-    """The constraints of eq 29 for a scene, a friction model and the path's coefficient table."""
-    cones = tuple(friction_cones(scene, model))
+def path_constraints(scene: Scene, model: str, coeffs: PathCoefficients, blocks: Sequence[ChannelBlock] = (),
+                     members: Sequence[Member] = ()) -> PathConstraints:  # fmt: skip
+    """The constraints of eq 29 for a scene, a friction model and the path's coefficient table.
+
+    ``blocks``: the boxes of the table (as given to :func:`path_coefficients`; none = the scene's);
+    ``members``: the boxes of the set the friction re-check covers (robust plans).
+    """
+    if blocks:
+        cones = tuple(c for k, b in enumerate(blocks) for c in friction_cones(b.scene, model, k))
+    else:
+        cones = tuple(friction_cones(scene, model))
     return PathConstraints(
-        friction=Friction(cones, scene, model, scale=scene.fp_max),
+        friction=Friction(cones, scene, model, scale=scene.fp_max, blocks=tuple(blocks), members=tuple(members)),
         joint_speed=JointSpeed(coeffs.dq, np.tile(scene.qd_max, 2)),
         squeeze=SqueezeBounds(scene.fp_min, scene.fp_max),
         jerk=JerkBounds(np.asarray(scene.u_max, dtype=float)),
@@ -359,21 +443,32 @@ def joint_path(scene: Scene, path: Path, s: np.ndarray) -> tuple[np.ndarray, np.
     return np.hstack(qs), np.hstack(dqs)
 
 
-def path_coefficients(scene: Scene, path: Path, s: np.ndarray) -> PathCoefficients:
-    """Evaluate the math core at the basis points (ṡ², s̈, 1, f_p) on the grid s (M,)."""
+def path_coefficients(scene: Scene, path: Path, s: np.ndarray, blocks: Sequence[ChannelBlock] = ()
+                      ) -> PathCoefficients:  # fmt: skip
+    """Evaluate the math core at the basis points (ṡ², s̈, 1, f_p) on the grid s (M,).
+
+    ``blocks``: the boxes whose channels to tabulate side by side (none = the scene's own), see
+    :func:`force_coefficients`.
+    """
+    q, dq = joint_path(scene, path, s)
+    return PathCoefficients(s, *force_coefficients(scene, path, s, blocks), q=q, dq=dq)
+
+
+def force_coefficients(scene: Scene, path: Path, s: np.ndarray, blocks: Sequence[ChannelBlock] = ()
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """fb, fa, fc, ff (M, 8·K) of :class:`PathCoefficients` on the grid s (M,).
+
+    Each block's box is held at the scene's palm contact points
+    (:func:`dual_grasp.model.uncertainty.held_motion`) and squeezed with ``member.squeeze``·f_p.
+    """
     zero, one = np.zeros_like(s), np.ones_like(s)
 
     def ch(sd: np.ndarray, sdd: np.ndarray, f_p: np.ndarray) -> np.ndarray:
-        return force_channels(grasp.contact_forces(scene, path.motion(s, sd, sdd), f_p))
+        motion = path.motion(s, sd, sdd)
+        if not blocks:
+            return force_channels(grasp.contact_forces(scene, motion, f_p))
+        return np.hstack([force_channels(grasp.contact_forces(b.scene, held_motion(scene, b.scene, motion),
+                                                              f_p * b.member.squeeze)) for b in blocks])  # fmt: skip
 
     fc = ch(zero, zero, zero)
-    q, dq = joint_path(scene, path, s)
-    return PathCoefficients(
-        s=s,
-        fb=ch(one, zero, zero) - fc,
-        fa=ch(zero, one, zero) - fc,
-        fc=fc,
-        ff=ch(zero, zero, one) - fc,
-        q=q,
-        dq=dq,
-    )
+    return ch(one, zero, zero) - fc, ch(zero, one, zero) - fc, fc, ch(zero, zero, one) - fc

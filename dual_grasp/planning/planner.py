@@ -4,7 +4,8 @@ Pipeline: static feasibility → constraint coefficients on an s-grid (IK branch
 home posture, reachability) → convex jerk-free bound (t_lb, warm start) → the OCP of
 eq 29 → exact sampling of the optimal controls at ≤ 4 ms → re-check of every constraint
 on that grid with the math core. A plan that violates a constraint by more than the
-tolerance is never returned.
+tolerance is never returned. A robust plan (``PlanOptions.robust``) holds every box of the
+scene's uncertainty set (:mod:`dual_grasp.planning.robust`).
 """
 
 from __future__ import annotations
@@ -22,12 +23,16 @@ from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.path import Path
 from dual_grasp.model.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.model.scene import Scene
+from dual_grasp.model.uncertainty import Member, UncertaintySet
+from dual_grasp.planning import robust
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
 from dual_grasp.planning.constraints import (
     SIDES,
     PathCoefficients,
     PathConstraints,
+    force_coefficients,
     joint_path,
+    member_block,
     path_coefficients,
     path_constraints,
 )
@@ -55,6 +60,7 @@ class PlanOptions:
     max_dt : sample period of the plan (s), at most 4 ms.
     tolerance : relative violation allowed by the fine-grid re-check.
     max_iter : IPOPT iteration limit.
+    robust : plan for every box of the scene's ``uncertainty:`` set instead of the scene's box alone.
     """
 
     friction_model: str | None = None
@@ -68,6 +74,7 @@ class PlanOptions:
     max_dt: float = 0.004
     tolerance: float = 0.01
     max_iter: int = 1000
+    robust: bool = False
 
 
 DEFAULT_INTERVALS = 40
@@ -99,6 +106,8 @@ def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tu
     def static(m: str) -> float:
         return max(grasp.static_fp_min(scene, m, theta) for theta in rest)
 
+    if opts.robust:  # the set's boxes, not the scene's, must be held: robust.quasi_static_check
+        return model, n, k1, k2
     fp_static = static(model)
     if scene.fp_max < fp_static:
         raise PhysicsError(
@@ -119,6 +128,7 @@ class Problem:
     setup: OcpSetup
     coeffs: PathCoefficients
     constraints: PathConstraints
+    uncertainty: UncertaintySet | None = None  # the set a robust plan holds
 
 
 def _interior(opts: PlanOptions, n: int) -> int:
@@ -128,9 +138,27 @@ def _interior(opts: PlanOptions, n: int) -> int:
 def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
     """Validate a request and tabulate its constraint coefficients (IK, reachability)."""
     model, n, k1, k2 = _check_request(scene, path, mode, opts)
-    coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
     setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=_interior(opts, n), max_iter=opts.max_iter)
-    return Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
+    s = np.linspace(0.0, 1.0, opts.grid_points)
+    if not opts.robust:
+        coeffs = path_coefficients(scene, path, s)
+        return Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
+    u = robust.require_set(scene)
+    blocks = robust.corner_blocks(scene)
+    coeffs = path_coefficients(scene, path, s, blocks)
+    constraints = path_constraints(scene, model, coeffs, blocks, robust.check_members(u))
+    robust.quasi_static_check(scene, path, model, coeffs, constraints.friction)
+    return Problem(scene, path, model, setup, coeffs, constraints, u)
+
+
+def with_member(prob: Problem, member: Member) -> Problem:
+    """``prob`` with one more box of its set imposed (a channel block)."""
+    fr = prob.constraints.friction
+    blocks = (*fr.blocks, member_block(prob.scene, member))
+    fb, fa, fc, ff = force_coefficients(prob.scene, prob.path, prob.coeffs.s, blocks)
+    coeffs = dataclasses.replace(prob.coeffs, fb=fb, fa=fa, fc=fc, ff=ff)
+    constraints = path_constraints(prob.scene, prob.model, coeffs, blocks, fr.members)
+    return dataclasses.replace(prob, coeffs=coeffs, constraints=constraints)
 
 
 def plan_grasp(
@@ -159,10 +187,24 @@ def plan_grasp(
     say = progress or (lambda _msg: None)
     t_start = time.perf_counter()
     prob = prepare(scene, path, mode, opts)
-    setup, coeffs, constraints, model = prob.setup, prob.coeffs, prob.constraints, prob.model
-    n = setup.intervals
+    for _ in range(robust.MAX_ADDED if opts.robust else 0):
+        plan = _solve(prob, opts, say, t_start)
+        member = robust.interior_to_add(prob.constraints.friction, plan.samples)
+        if member is None:
+            return plan
+        say(f"the box {member.to_dict()} inside the set is held worse than every corner; imposing it too")
+        prob = with_member(prob, member)
+    return _solve(prob, opts, say, t_start)
+
+
+def _solve(prob: Problem, opts: PlanOptions, say: Progress, t_start: float) -> Plan:
+    """Bound, solve and verify one prepared problem (the body of :func:`plan_grasp`)."""
+    setup, coeffs, constraints, model, path = prob.setup, prob.coeffs, prob.constraints, prob.model, prob.path
+    mode, n = setup.mode, setup.intervals
+    held = (f"; robust: {len(constraints.friction.blocks)} boxes of the set imposed, "
+            f"{len(constraints.friction.members)} re-checked" if prob.uncertainty else "")
     say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; constraint coefficients tabulated at "
-        f"{coeffs.s.size} values of s")
+        f"{coeffs.s.size} values of s{held}")
     bound = convex_bound(coeffs, constraints)
     say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
     if opts.warm_start:
@@ -300,6 +342,14 @@ def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float, max
         robots={side: RobotFrames(base=scene.robot(side).base, tool=scene.robot(side).tool) for side in SIDES},
         path=path.to_dict(),
         samples=samples,
-        extras={"recheck": recheck, "t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb},
+        extras={"recheck": recheck, "t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb, **robust_extras(prob, samples)},
     )
+
+
+def robust_extras(prob: Problem, samples: PlanSamples) -> dict:
+    """plan.json's record of a robust plan: ``robust``, the set and what its re-check found (else nothing)."""
+    if prob.uncertainty is None:
+        return {}
+    return {"robust": True, "uncertainty": prob.uncertainty.to_dict(),
+            "robust_check": robust.robust_record(prob.uncertainty, prob.constraints.friction, samples)}  # fmt: skip
 

@@ -188,17 +188,21 @@ def plan_grasp(
     t_start = time.perf_counter()
     prob = prepare(scene, path, mode, opts)
     for _ in range(robust.MAX_ADDED if opts.robust else 0):
-        plan = _solve(prob, opts, say, t_start)
-        member = robust.interior_to_add(prob.constraints.friction, plan.samples)
+        plan, member = _solve(prob, opts, say, t_start, search=True)
         if member is None:
             return plan
-        say(f"the box {member.to_dict()} inside the set is held worse than every corner; imposing it too")
+        say(f"the box {member.to_dict()} of the set is held worse than every imposed one; imposing it too")
         prob = with_member(prob, member)
-    return _solve(prob, opts, say, t_start)
+    return _solve(prob, opts, say, t_start)[0]
 
 
-def _solve(prob: Problem, opts: PlanOptions, say: Progress, t_start: float) -> Plan:
-    """Bound, solve and verify one prepared problem (the body of :func:`plan_grasp`)."""
+def _solve(prob: Problem, opts: PlanOptions, say: Progress, t_start: float, search: bool = False
+           ) -> tuple[Plan, None] | tuple[None, Member]:  # fmt: skip
+    """Bound, solve and verify one prepared problem (the body of :func:`plan_grasp`).
+
+    With ``search`` (robust plans), the optimum is first checked on every re-checked member of the
+    set; a member held worse than the imposed ones is returned instead of a plan (to be imposed).
+    """
     setup, coeffs, constraints, model, path = prob.setup, prob.coeffs, prob.constraints, prob.model, prob.path
     mode, n = setup.mode, setup.intervals
     held = (f"; robust: {len(constraints.friction.blocks)} boxes of the set imposed, "
@@ -222,11 +226,16 @@ def _solve(prob: Problem, opts: PlanOptions, say: Progress, t_start: float) -> P
             f"IPOPT did not converge after {res.iterations} iterations on {path.name} ({mode}); "
             "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
         )
+    if search:
+        trial = sample_plan(prob, candidates[-1], setup, bound.t_lb, opts.max_dt, ocp.build_time_s)
+        member = robust.interior_to_add(constraints.friction, trial.samples)
+        if member is not None:
+            return None, member
     plan = verified_plan(prob, candidates, bound.t_lb, opts, ocp.build_time_s, say)
     worst = max(plan.extras["recheck"].values())
     say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
         f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
-    return plan
+    return plan, None
 
 
 def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> list[OcpResult]:

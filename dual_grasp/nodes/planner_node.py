@@ -216,7 +216,8 @@ class PlannerNode(Node):
         if plan.params.friction_model == "paper":  # its conditions are separate: a flat palm's coupled limit is not
             where += "; paper friction model: the flat palm's coupled (limit-surface) limit is not checked"
         return (
-            f"planned {req.label} ({plan.fp_mode} f_p, {plan.params.friction_model}): t_e = {plan.t_e:.3f} s, "
+            f"planned {req.label} ({plan.fp_mode} f_p, {plan.params.friction_model}"
+            f"{', robust' if plan.robust else ''}): t_e = {plan.t_e:.3f} s, "
             f"{len(plan.samples)} samples, {plan.solver.iterations} iterations in {plan.solver.wall_time_s:.2f} s; "
             f"starts at {stamp.sec}.{stamp.nanosec:09d}{where}"
         )

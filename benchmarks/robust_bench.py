@@ -119,9 +119,9 @@ def largest_box(scene: Scene, motion: str) -> None:
           f"({time.perf_counter() - t0:.1f} s to bisect to 1 g)")
     t0 = time.perf_counter()
     m_plan = bisect(lambda m: feasible_plan(scene, motion, m)[0], u.mass[1], m_static + 0.01, 0.01)
-    print(f"{motion}: largest mass range top the planner solves: {m_plan:.2f} kg "
+    print(f"{motion}: largest mass range top the planner solves: {m_plan:.3f} kg "
           f"({feasible_plan(scene, motion, m_plan)[1]}; {time.perf_counter() - t0:.1f} s to bisect to 10 g)")
-    print(f"{motion}: at {m_static + 0.01:.2f} kg: {feasible_plan(scene, motion, m_static + 0.01)[1]}")
+    print(f"{motion}: at {m_static + 0.01:.3f} kg: {feasible_plan(scene, motion, m_static + 0.01)[1]}")
 
 
 def fine_sample(scene: Scene, motion: str, n: int) -> None:

@@ -24,6 +24,7 @@ from dual_grasp.model.scene import scene_from_dict
 from dual_grasp.model.uncertainty import Member, UncertaintySet
 from dual_grasp.nodes.convert import msg_to_plan, plan_to_msg
 from dual_grasp.planning import PlanOptions, plan_grasp
+from dual_grasp.planning import planner as planner_mod
 from dual_grasp.planning import robust as robust_mod
 from dual_grasp.resources import config_path, read_yaml
 
@@ -112,7 +113,7 @@ def test_a_one_point_set_is_the_nominal_plan(plans, scene):
 def test_a_box_left_out_of_the_constraints_is_found_and_imposed(scene, monkeypatch):
     """The search after each solve adds a member the constraints missed (here: all corners but one)."""
     only = robust_mod.corner_blocks(scene)[:1]
-    monkeypatch.setattr(robust_mod, "corner_blocks", lambda _scene: only)
+    monkeypatch.setattr(planner_mod, "corner_blocks", lambda _scene: only)
     said: list[str] = []
     plan = plan_grasp(scene, motion_path(MOTION), "constant", ROBUST, progress=said.append)
     assert any("imposing it too" in line for line in said)

@@ -22,7 +22,7 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import FRICTION_MODELS
-from dual_grasp.model.uncertainty import RANGES, UncertaintySet
+from dual_grasp.model.uncertainty_set import RANGES, UncertaintySet
 
 SCHEMA = "dual_grasp.plan/1"
 FP_MODES = ("constant", "variable")

@@ -19,7 +19,7 @@ import numpy as np
 
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import FRICTION_MODELS, torsional_mu
-from dual_grasp.model.uncertainty import RANGES, UncertaintySet, member_scene
+from dual_grasp.model.uncertainty_set import RANGES, UncertaintySet
 from dual_grasp.resources import config_path, read_yaml
 
 SIDES: tuple[str, str] = ("left", "right")
@@ -319,7 +319,7 @@ class Scene:
         grasp_axis = np.flatnonzero(np.abs(self.R_bl[:, 2]) > 1 - 1e-9)
         if grasp_axis.size != 1:
             raise ConfigError(_key("R_bl"), "its third column (z_l) must be a box axis, e.g. [0, 1, 0] for y_b")
-        self._validate_disc_on_face(int(grasp_axis[0]))
+        self._validate_disc_on_face(self.e_x, self.e_y)
         for side in SIDES:
             robot = getattr(self, side)
             if not isinstance(robot, RobotSetup) or robot.name != side:
@@ -333,7 +333,7 @@ class Scene:
             self._validate_uncertainty(self.uncertainty)
 
     def _validate_uncertainty(self, u: UncertaintySet) -> None:
-        """Each range against its declaration, lo <= hi, and every corner box a valid scene."""
+        """Each range against its declaration, lo <= hi, and the contact disc on the face at every COM corner."""
         if not isinstance(u, UncertaintySet):
             raise ConfigError("uncertainty", f"must be an UncertaintySet, got {type(u).__name__}")
         for p in UNCERTAINTY_PARAMS:
@@ -342,18 +342,19 @@ class Scene:
             if p.shape and not value[0] <= value[1]:
                 raise ConfigError(p.key, f"the range [{value[0]:g}, {value[1]:g}] is empty "
                                                           "(inverted); give [lowest, highest]")
-        for member in u.corners():
-            try:
-                member_scene(self, member)
-            except ConfigError as exc:
-                key = {_key("mass"): "mass", _key("mu"): "mu"}.get(exc.field, "e_x" if u.e_x[0] != u.e_x[1] else "e_y")
-                raise ConfigError(f"uncertainty.{key}", f"its corner box (m_b = {member.mass:g} kg, e_x = "
-                                  f"{member.e_x:g} m, e_y = {member.e_y:g} m, mu = {member.mu:g}) is not a valid "
-                                  f"scene: {exc}") from None
+        for e_x in u.e_x:
+            for e_y in u.e_y:
+                try:
+                    self._validate_disc_on_face(e_x, e_y)
+                except ConfigError as exc:
+                    key = "uncertainty.e_x" if u.e_x[0] != u.e_x[1] else "uncertainty.e_y"
+                    raise ConfigError(key, f"at its corner e_x = {e_x:g} m, e_y = {e_y:g} m "
+                                           f"{str(exc).split(': ', 1)[1]}") from None
 
-    def _validate_disc_on_face(self, grasp_axis: int) -> None:
-        """The contact disc of radius R around E must stay inside the pressed face."""
-        e_b = self.R_bl @ np.array([self.e_x, self.e_y, 0.0])
+    def _validate_disc_on_face(self, e_x: float, e_y: float) -> None:
+        """The contact disc of radius R around E, at COM offsets (e_x, e_y), must stay inside the pressed face."""
+        e_b = self.R_bl @ np.array([e_x, e_y, 0.0])
+        grasp_axis = int(np.flatnonzero(np.abs(self.R_bl[:, 2]) > 1 - 1e-9)[0])
         for axis in range(3):
             if axis == grasp_axis:
                 continue

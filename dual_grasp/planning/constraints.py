@@ -102,11 +102,6 @@ class ChannelBlock:
     member: Member
 
 
-def nominal_block(scene: Scene) -> ChannelBlock:
-    """The planned scene's own box at the planned squeeze: the one block of a plan that is not robust."""
-    return ChannelBlock(scene, Member(scene.mass, scene.e_x, scene.e_y, scene.mu))
-
-
 def member_block(scene: Scene, member: Member) -> ChannelBlock:
     """The block of one member of ``scene``'s uncertainty set."""
     return ChannelBlock(member_scene(scene, member), member)

@@ -24,7 +24,6 @@ from dual_grasp.model.path import Path
 from dual_grasp.model.plan import FP_MODES, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
 from dual_grasp.model.scene import Scene
 from dual_grasp.model.uncertainty import Member, UncertaintySet
-from dual_grasp.planning import robust
 from dual_grasp.planning.bound import cold_start, convex_bound, warm_start
 from dual_grasp.planning.constraints import (
     SIDES,
@@ -37,6 +36,15 @@ from dual_grasp.planning.constraints import (
     path_constraints,
 )
 from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
+from dual_grasp.planning.robust import (
+    MAX_ADDED,
+    check_members,
+    corner_blocks,
+    interior_to_add,
+    quasi_static_check,
+    require_set,
+    robust_record,
+)
 from dual_grasp.planning.trajectory import uniform_grid
 
 Progress = Callable[[str], None]
@@ -106,7 +114,7 @@ def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tu
     def static(m: str) -> float:
         return max(grasp.static_fp_min(scene, m, theta) for theta in rest)
 
-    if opts.robust:  # the set's boxes, not the scene's, must be held: robust.quasi_static_check
+    if opts.robust:  # the set's boxes, not the scene's, must be held: quasi_static_check
         return model, n, k1, k2
     fp_static = static(model)
     if scene.fp_max < fp_static:
@@ -143,11 +151,11 @@ def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
     if not opts.robust:
         coeffs = path_coefficients(scene, path, s)
         return Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
-    u = robust.require_set(scene)
-    blocks = robust.corner_blocks(scene)
+    u = require_set(scene)
+    blocks = corner_blocks(scene)
     coeffs = path_coefficients(scene, path, s, blocks)
-    constraints = path_constraints(scene, model, coeffs, blocks, robust.check_members(u))
-    robust.quasi_static_check(scene, path, model, coeffs, constraints.friction)
+    constraints = path_constraints(scene, model, coeffs, blocks, check_members(u))
+    quasi_static_check(scene, path, model, coeffs, constraints.friction)
     return Problem(scene, path, model, setup, coeffs, constraints, u)
 
 
@@ -187,7 +195,7 @@ def plan_grasp(
     say = progress or (lambda _msg: None)
     t_start = time.perf_counter()
     prob = prepare(scene, path, mode, opts)
-    for _ in range(robust.MAX_ADDED if opts.robust else 0):
+    for _ in range(MAX_ADDED if opts.robust else 0):
         plan, member = _solve(prob, opts, say, t_start, search=True)
         if member is None:
             return plan
@@ -228,7 +236,7 @@ def _solve(prob: Problem, opts: PlanOptions, say: Progress, t_start: float, sear
         )
     if search:
         trial = sample_plan(prob, candidates[-1], setup, bound.t_lb, opts.max_dt, ocp.build_time_s)
-        member = robust.interior_to_add(constraints.friction, trial.samples)
+        member = interior_to_add(constraints.friction, trial.samples)
         if member is not None:
             return None, member
     plan = verified_plan(prob, candidates, bound.t_lb, opts, ocp.build_time_s, say)
@@ -360,5 +368,5 @@ def robust_extras(prob: Problem, samples: PlanSamples) -> dict:
     if prob.uncertainty is None:
         return {}
     return {"robust": True, "uncertainty": prob.uncertainty.to_dict(),
-            "robust_check": robust.robust_record(prob.uncertainty, prob.constraints.friction, samples)}  # fmt: skip
+            "robust_check": robust_record(prob.uncertainty, prob.constraints.friction, samples)}  # fmt: skip
 

@@ -203,6 +203,8 @@ class Friction:
     ``blocks`` are the boxes whose channels the cones hold (the scene's alone, or the corners of its
     uncertainty set); ``members`` (robust plans only) are the boxes of the set the re-check covers on
     the plan's samples, each with its squeeze error: the "friction" ratios are then the worst over them.
+    The member scenes and the last samples' ratios of ``members`` are kept (``memo``): the re-check,
+    the interior search and the plan's record of one sampled plan share one evaluation.
     """
 
     cones: tuple[FrictionCone, ...]
@@ -211,6 +213,7 @@ class Friction:
     scale: float
     blocks: tuple[ChannelBlock, ...] = ()
     members: tuple[Member, ...] = ()
+    memo: dict[Any, Any] = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     def _pairs(self, ch: Sequence[Any]) -> list[tuple[Any, Any]]:
         """(cone row, push row) of every cone for the 8 channel values ``ch``."""
@@ -274,13 +277,19 @@ class Friction:
         the planned palms are (:func:`dual_grasp.model.uncertainty.held_motion`) and squeezed with
         ``member.squeeze``·f_p; it is judged with its own μ* (the scene's safety factor on its μ).
         """
+        last = self.memo.get("last")
+        if last is not None and last[0] is samples and last[1] == tuple(members):
+            return last[2]
+        boxes = self.memo.setdefault("boxes", {})
         motion = sampled_motion(samples)
         out = []
         for m in members:
-            box = member_scene(self.scene, m)
+            box = boxes[m] if m in boxes else boxes.setdefault(m, member_scene(self.scene, m))
             forces = grasp.contact_forces(box, held_motion(self.scene, box, motion), samples.f_p * m.squeeze)
             out.append(grasp.friction_ratio(forces, box, self.model))
-        return np.stack(out, axis=1)
+        ratios = np.stack(out, axis=1)
+        self.memo["last"] = (samples, tuple(members), ratios)
+        return ratios
 
 
 def sampled_motion(samples: PlanSamples) -> ObjectMotion:

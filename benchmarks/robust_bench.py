@@ -1,6 +1,6 @@
 """The cost of robustness: robust vs nominal plans on the 4 motions × 2 f_p modes, and the largest box.
 
-Per problem: t_e, f_p max and time mean, planner wall time (median of --repeat runs), IPOPT
+Per problem: t_e, f_p max and time mean, planner wall and CPU time (medians of --repeat runs), IPOPT
 iterations, the boxes imposed, and the worst friction ratio over the whole uncertainty set (its 32
 corners, the interior search and the seeded sample) of both plans: ≤ 1 holds every box, the nominal
 plan's figure says how far the set's boxes would slip; for robust plans also the worst ratio of the
@@ -44,14 +44,15 @@ def machine() -> str:
             f"python {platform.python_version()}, casadi {casadi.__version__}, numpy {np.__version__}")  # fmt: skip
 
 
-def timed(scene: Scene, motion: str, mode: str, opts: PlanOptions, repeat: int) -> tuple[Plan, float]:
-    """The plan and the median wall time of ``repeat`` plan_grasp calls."""
-    walls, plan = [], None
+def timed(scene: Scene, motion: str, mode: str, opts: PlanOptions, repeat: int) -> tuple[Plan, float, float]:
+    """The plan and the median wall and CPU time of ``repeat`` plan_grasp calls (CPU time suffers less from load)."""
+    walls, cpus, plan = [], [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plan = plan_grasp(scene, motion_path(motion), mode, opts)
         walls.append(time.perf_counter() - t0)
-    return plan, statistics.median(walls)
+        cpus.append(time.process_time() - c0)
+    return plan, statistics.median(walls), statistics.median(cpus)
 
 
 def set_ratio(scene: Scene, motion: str, mode: str, plan: Plan) -> float:
@@ -62,23 +63,23 @@ def set_ratio(scene: Scene, motion: str, mode: str, plan: Plan) -> float:
 
 def table(scene: Scene, repeat: int) -> None:
     head = (f"{'motion':<6} {'mode':<8} {'plan':<7} {'t_e s':>6} {'Δt_e %':>7} {'fp max':>7} {'fp mean':>7} "
-            f"{'Δfp mean':>8} {'wall s':>7} {'iter':>5} {'boxes':>5} {'set worst':>9} {'interior':>8}")  # fmt: skip
+            f"{'Δfp mean':>8} {'wall s':>7} {'cpu s':>6} {'iter':>5} {'boxes':>5} {'set worst':>9} {'interior':>8}")  # fmt: skip
     print(head)
     for motion in MOTIONS:
         for mode in MODES:
             rows = {}
             for name, opts in (("nominal", PlanOptions()), ("robust", PlanOptions(robust=True))):
-                plan, wall = timed(scene, motion, mode, opts, repeat)
+                plan, wall, cpu = timed(scene, motion, mode, opts, repeat)
                 boxes = len(plan.extras["robust_check"]["imposed"]) if plan.robust else 1
-                rows[name] = (plan, wall, boxes, set_ratio(scene, motion, mode, plan))
+                rows[name] = (plan, wall, cpu, boxes, set_ratio(scene, motion, mode, plan))
             nom = rows["nominal"][0]
-            for name, (plan, wall, boxes, worst) in rows.items():
+            for name, (plan, wall, cpu, boxes, worst) in rows.items():
                 f_p = plan.samples.f_p
                 dt = 100 * (plan.t_e / nom.t_e - 1)
                 dfp = f_p.mean() - nom.samples.f_p.mean()
                 inner = f"{plan.extras['robust_check']['worst_interior_ratio']:8.4f}" if plan.robust else f"{'':8}"
                 print(f"{motion:<6} {mode:<8} {name:<7} {plan.t_e:6.3f} {dt:+7.2f} {f_p.max():7.1f} {f_p.mean():7.1f} "
-                      f"{dfp:+8.1f} {wall:7.2f} {plan.solver.iterations:5d} {boxes:5d} {worst:9.4f} {inner}",
+                      f"{dfp:+8.1f} {wall:7.2f} {cpu:6.2f} {plan.solver.iterations:5d} {boxes:5d} {worst:9.4f} {inner}",
                       flush=True)  # fmt: skip
 
 

@@ -63,7 +63,8 @@ def set_ratio(scene: Scene, motion: str, mode: str, plan: Plan) -> float:
 
 def table(scene: Scene, repeat: int) -> None:
     head = (f"{'motion':<6} {'mode':<8} {'plan':<7} {'t_e s':>6} {'Δt_e %':>7} {'fp max':>7} {'fp mean':>7} "
-            f"{'Δfp mean':>8} {'wall s':>7} {'cpu s':>6} {'iter':>5} {'boxes':>5} {'set worst':>9} {'interior':>8}")  # fmt: skip
+            f"{'Δfp mean':>8} {'wall s':>7} {'cpu s':>6} {'iter':>5} {'boxes':>5} {'set worst':>9} "
+            f"{'interior':>8}")  # fmt: skip
     print(head)
     for motion in MOTIONS:
         for mode in MODES:

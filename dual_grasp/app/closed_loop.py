@@ -79,9 +79,10 @@ class ClosedLoopResult:
     metrics: dict[str, float]
 
 
-def _measure(arms: dict[str, DriverArm], sim: Simulator, r: Readings) -> dict[str, np.ndarray]:
-    """The F/T readings the drivers publish for the simulator's readings ``r``, (6,) per side."""
-    return {side: arm.wrench_reading(r.t, r.wrench[side], sim.palm_pose(side)[:3, :3]) for side, arm in arms.items()}
+def _measure(arms: dict[str, DriverArm], sim: Simulator, r: Readings, gain: float) -> dict[str, np.ndarray]:
+    """The F/T readings the drivers publish for the simulator's readings ``r``, (6,) per side, times ``gain``."""
+    return {side: gain * arm.wrench_reading(r.t, r.wrench[side], sim.palm_pose(side)[:3, :3])
+            for side, arm in arms.items()}
 
 
 def with_constant_fp(plan: Plan, f_p: float) -> Plan:
@@ -105,13 +106,15 @@ def run_closed_loop(
     hold_time: float = 1.0,
     profile: FidelityProfile | None = None,
     faults: FaultSchedule | None = None,
+    truth: Scene | None = None,
+    ft_scale: float = 0.0,
 ) -> ClosedLoopResult:
     """Run pre-squeeze, execution and hold of ``plan`` with both controllers and the simulator.
 
     Parameters
     ----------
     plan : the plan to execute.
-    scene : the scene it was made for (the simulator uses its true μ, not μ*).
+    scene : the scene it was made for and the controllers use (the simulator uses its true μ, not μ*).
     gains : admittance gains (default ``config/admittance.yaml``).
     sim_params : simulator settings.
     hold_time : s, hold after s = 1.
@@ -120,6 +123,10 @@ def run_closed_loop(
         The controllers zero the sensors (``zero_ftsensor``) before the pre-squeeze, as the nodes do.
     faults : the fault schedule (``sign``, ``tare_fail``, ``protective_stop``, ``program_stop`` act here;
         ``stall`` and ``kill`` need the ROS graph).
+    truth : the box as it really is (mass, inertia, COM offset e_x/e_y, μ), for the simulator and the
+        ground-truth friction ratios (default ``scene``); the box starts with its contact centres where the
+        plan puts the palms, so its COM sits where ``truth``'s offsets say.
+    ft_scale : common-mode scale error of both F/T sensors: every reading is (1 + this) times the profile's.
 
     Returns
     -------
@@ -129,8 +136,9 @@ def run_closed_loop(
     smp = plan.samples
     box = np.eye(4)
     box[:3, :3] = rot_xyz(smp.theta[0])
-    box[:3, 3] = smp.r[0]
-    sim = Simulator(scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
+    truth = truth or scene
+    box[:3, 3] = smp.r[0] + box[:3, :3] @ (scene.r_BE("left") - truth.r_BE("left"))
+    sim = Simulator(truth, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
     t_start = gains.presqueeze_time
     ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)
             for side in SIDES}
@@ -162,14 +170,14 @@ def run_closed_loop(
     transitions: list[tuple[int, int, int, str]] = []
     plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
     # ground truth with the true μ (the simulator's), not μ*: what the rubber really allows
-    w_sliding = sliding_weights(scene.mu)
-    w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(scene.mu, torsional_mu(scene.mu, scene.contact_radius))
+    w_sliding = sliding_weights(truth.mu)
+    w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(truth.mu, torsional_mu(truth.mu, truth.contact_radius))
     palm_ref: dict[str, np.ndarray] = {}
     readings = sim.readings()
-    measured = _measure(arms, sim, readings)
+    measured = _measure(arms, sim, readings, 1.0 + ft_scale)
     for arm in arms.values():  # the controllers' zero_ftsensor, palms at rest on the box before the pre-squeeze
         arm.zero_ftsensor()
-    measured = _measure(arms, sim, readings)
+    measured = _measure(arms, sim, readings, 1.0 + ft_scale)
     for k in range(steps):
         tk = sim.t
         qd = {}
@@ -197,7 +205,7 @@ def run_closed_loop(
         readings = sim.step(qd["left"], qd["right"])
         for side, arm in arms.items():
             arm.check_safety(readings.wrench[side][:3], readings.qd[side])
-        measured = _measure(arms, sim, readings)
+        measured = _measure(arms, sim, readings, 1.0 + ft_scale)
         t[k] = readings.t
         T_b = readings.object_pose
         obj[k] = T_b[:3, 3]

@@ -1,4 +1,4 @@
-"""``dual-grasp``: the command-line entry point (plan | simulate | …).
+"""``dual-grasp``: the command-line entry point (plan | simulate | campaign | …).
 
 Exit codes: 0 done (and, for ``simulate``, ``analyze`` and ``demo``, the box was held); 2 a user error,
 as one line on stderr; 3 the box was not held (the verdict line says why); 130 interrupted. The
@@ -180,6 +180,18 @@ def _demo(args: argparse.Namespace) -> int:
     return _verdict_code(judge(res.metrics))
 
 
+def _campaign(args: argparse.Namespace) -> int:
+    from dual_grasp.app.campaign import CampaignSpec, Cluster, run_campaign
+
+    spec = CampaignSpec(plan=args.plan, compare=args.compare, scene=args.scene, samples=args.samples, seed=args.seed,
+                        vary=tuple(args.vary), hold=args.hold)
+    run = run_campaign(spec, args.out, Cluster(args.workers, args.scheduler, args.timeout))
+    print(f"wrote {run.out / 'samples.parquet'} ({len(run.rows)} rows: {run.ran} run now, {run.resumed} done before), "
+          f"{run.report}" + "".join(f"\n  {p.name}" for p in run.plots))
+    print("\n".join(run.summary))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``dual-grasp`` argument parser."""
     parser = argparse.ArgumentParser(prog="dual-grasp", description=__doc__.splitlines()[0])
@@ -235,6 +247,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=FsPath, help="also write the plan as plan.json here")
     p.add_argument("--timeout", type=float, default=300.0, help="s to wait for the planner and its answer")
     p.set_defaults(func=_request)
+    p = sub.add_parser("campaign", help="run a plan in the closed loop on many boxes and fake hardware drawn at "
+                                         "random, on Dask; rows to samples.parquet, report.md with the slip rate")
+    p.add_argument("--plan", type=FsPath, required=True, help="plan.json to run")
+    p.add_argument("--compare", type=FsPath, help="a second plan.json run on the same samples (e.g. the nominal plan)")
+    p.add_argument("--scene", type=FsPath, help="scene YAML the plans were made for, which the controllers use "
+                                                "(default: the shipped one)")
+    p.add_argument("--samples", type=int, required=True, help="samples per plan")
+    p.add_argument("--seed", type=_seed, default=0, help="campaign seed: sample i draws from (seed, i) (default 0)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=LO:HI",
+                   help="draw KEY uniformly in [LO, HI] per sample (repeatable): mass, e_x, e_y, mu, fp_scale, seed "
+                        "(integers), fidelity=ur10e,ideal, or a driver parameter (docs/campaign.md); KEY=VALUE fixes "
+                        "it")
+    p.add_argument("--hold", type=float, default=1.0, help="s of hold after s = 1 (default 1)")
+    p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this running dask scheduler's workers "
+                                                                   "instead of a local cluster")
+    p.add_argument("--timeout", type=float, default=10.0, help="s to reach --scheduler and see a worker (default 10)")
+    p.add_argument("--out", type=FsPath, required=True, help="campaign directory (re-run to resume)")
+    p.set_defaults(func=_campaign)
     p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
     p.add_argument("bag", type=FsPath, help="truncated run.mcap")
     p.add_argument("--out", type=FsPath, required=True, help="finalised copy to write")

@@ -133,6 +133,7 @@ def test_an_unreachable_scheduler_is_one_line_within_the_timeout(plans, tmp_path
     assert rc == 2 and time.monotonic() - t0 < 15
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--scheduler" in err[0] and "within 2 s" in err[0], err
+    assert not (tmp_path / "c").exists()
 
 
 def test_another_campaign_in_the_directory_is_refused(plans, tmp_path, capsys):

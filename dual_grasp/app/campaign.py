@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib
 import itertools
 import json
 import math
@@ -309,8 +310,8 @@ class CampaignStore:
         self.schema = schema
         self.parts = out / "parts"
 
-    def open(self, definition: dict[str, Any]) -> None:
-        """Start the directory with ``definition``, or check that the campaign already there is the same one."""
+    def check(self, definition: dict[str, Any]) -> None:
+        """Raise unless the directory holds no campaign yet or the campaign ``definition`` (``files`` aside)."""
         file = self.out / "campaign.json"
         if file.exists():
             try:
@@ -321,8 +322,12 @@ class CampaignStore:
             if diff:
                 raise ConfigError("--out", f"{self.out} holds another campaign ({'; '.join(diff)}); give the same "
                                            "flags to resume it, or another --out")
+
+    def start(self, definition: dict[str, Any]) -> None:
+        """Write ``definition`` as campaign.json and make parts/ (after :meth:`check`)."""
         self.parts.mkdir(parents=True, exist_ok=True)
-        _write_atomic(file, lambda tmp: tmp.write_text(json.dumps(definition, indent=1) + "\n", encoding="utf-8"))
+        _write_atomic(self.out / "campaign.json",
+                      lambda tmp: tmp.write_text(json.dumps(definition, indent=1) + "\n", encoding="utf-8"))
 
     def add(self, row: Mapping[str, Any]) -> None:
         """Write one finished sample's row as its own part file (atomic: a temporary name, then a rename)."""
@@ -462,6 +467,7 @@ def _client(cluster: Cluster) -> Iterator[Any]:
     if cluster.scheduler is None:
         with LocalCluster(n_workers=cluster.workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as local, Client(local) as client:
+            _load_on_workers(client, "--workers")
             yield client
         return
     where = f"cannot reach {cluster.scheduler} within {cluster.timeout:g} s"
@@ -476,7 +482,17 @@ def _client(cluster: Cluster) -> Iterator[Any]:
         except TimeoutError:
             raise ConfigError("--scheduler", f"no worker joined {cluster.scheduler} within {cluster.timeout:g} s; "
                                              "start `dask worker` processes against it") from None
+        _load_on_workers(client, "--scheduler")
         yield client
+
+
+def _load_on_workers(client: Any, flag: str) -> None:
+    """Import this module on every worker before the clock of the samples starts (and fail early where it cannot)."""
+    try:
+        client.run(importlib.import_module, __name__)
+    except ImportError as exc:
+        raise ConfigError(flag, f"the workers cannot import {__name__} ({exc}); start them with this package "
+                                "installed or on their PYTHONPATH") from None
 
 
 def _duration(s: float) -> str:
@@ -505,11 +521,12 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
     check_vary(vary, scene)
     gains = load_gains()
     store = CampaignStore(out, row_schema(vary))
-    store.open({
+    definition = {
         "schema": SCHEMA, "seed": spec.seed, "hold": spec.hold, "vary": [v.text for v in vary],
         "plans": {label: _sha256(f) for label, f in plan_files.items()}, "scene": _sha256(scene_file),
         "files": {"plans": {label: str(f) for label, f in plan_files.items()}, "scene": str(scene_file)},
-    })
+    }
+    store.check(definition)
     done = {(r["plan"], r["sample"]) for r in store.rows()}
     jobs = [(label, i) for label in plans for i in range(spec.samples) if (label, i) not in done]
     total = len(plans) * spec.samples
@@ -521,6 +538,7 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
         with _client(cluster) as client:
             workers = len(client.scheduler_info()["workers"])
             start_s = time.perf_counter() - t0
+            store.start(definition)
             samples_s = _run_jobs(client, jobs, plans, scene, gains, spec, vary, store, resumed, total,
                                   show_progress)
     store.compact()

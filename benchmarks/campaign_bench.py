@@ -4,8 +4,8 @@ Prints the machine and its load, then for each worker count the samples per seco
 (each into a fresh directory, median reported; the figure is the samples' phase, from the first submission to
 the last row written, with the cluster's start-up apart), the speed-up of 2 workers over 1 (target >= 1.6 on a
 2-core machine) and whether every run wrote the same rows (wall time aside). The samples are drawn from the
-robust-planning set (mass 1.8-2.2 kg, e_x 0.02-0.04 m, e_y ±0.01 m, μ 0.48-0.5317, 5 % common-mode F/T scale
-error). Run it on a quiet machine: other load on the cores is in the figures.
+robust-planning set (mass 1.8-2.2 kg, e_x 0.02-0.04 m, e_y ±0.01 m, μ 0.48-0.5317, squeeze 0.95-1.05 of the plan's,
+by a common-mode F/T scale error). Run it on a quiet machine: other load on the cores is in the figures.
 
     PYTHONPATH=. python benchmarks/campaign_bench.py [--plan PLAN.json | --motion 6d1] [--samples 8] [--runs 3]
 """
@@ -27,7 +27,7 @@ from dual_grasp.model.path import motion_path  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 from dual_grasp.planning import PlanOptions, plan_grasp  # noqa: E402
 
-SET = ("mass=1.8:2.2", "e_x=0.02:0.04", "e_y=-0.01:0.01", "mu=0.48:0.5317", "fp_scale=-0.05:0.05")
+SET = ("mass=1.8:2.2", "e_x=0.02:0.04", "e_y=-0.01:0.01", "mu=0.48:0.5317", "fp_scale=0.95:1.05")
 
 
 def main() -> None:

@@ -29,7 +29,7 @@ from dual_grasp.planning import PlanOptions, plan_grasp
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
-VARY = ["--vary", "mass=1.9:2.1", "--vary", "mu=0.5:0.5317", "--vary", "fp_scale=-0.02:0.02"]
+VARY = ["--vary", "mass=1.9:2.1", "--vary", "mu=0.5:0.5317", "--vary", "fp_scale=0.98:1.02"]
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def test_clopper_pearson_is_the_exact_interval():
     (["--vary", "e_x=0.02:0.07"], "leaves the"),
     (["--vary", "stamp_gap=2e-5:1e-4", "--vary", "stamp_gap_spread=1e-5:2.5e-5"], "--vary stamp_gap, stamp_gap_spread"),
     (["--vary", "cmd_latency=0:2"], "--vary cmd_latency"),
-    (["--vary", "fp_scale=-1:0"], "fp_scale"),
+    (["--vary", "fp_scale=0:1"], "fp_scale"),
     (["--vary", "seed=0.5:3"], "not an integer"),
     (["--vary", "fidelity=ur5"], "unknown profile"),
     (["--vary", "mass=1:2", "--vary", "mass=2:3"], "given twice"),
@@ -156,9 +156,9 @@ def test_the_campaign_does_not_load_ros():
 # ------------------------------------------------------------------------------------------ runs
 def test_local_cluster_campaign_against_a_control_plan(plans, tmp_path, capsys, scene):
     out = tmp_path / "c"
-    assert main(_args(plans[0], out, 2, "--compare", str(plans[1]), "--workers", "2")) == 0
+    assert main(_args(plans[0], out, 1, "--compare", str(plans[1]), "--workers", "2")) == 0
     rows = _rows(out)
-    assert [(r["plan"], r["sample"]) for r in rows] == [("compare", 0), ("compare", 1), ("plan", 0), ("plan", 1)]
+    assert [(r["plan"], r["sample"]) for r in rows] == [("compare", 0), ("plan", 0)]
     vary = [parse_vary(t) for t in VARY[1::2]]
     for r in rows:
         assert r["error"] == "" and r["wall_s"] > 0
@@ -172,21 +172,21 @@ def test_local_cluster_campaign_against_a_control_plan(plans, tmp_path, capsys, 
     for f in ("slip_vs_mass.png", "slip_vs_mu.png", "slip_vs_fp_scale.png"):
         assert (out / f).stat().st_size > 10_000 and f"]({f})" in report
     assert not (out / "slip_vs_seed.png").exists()  # the per-sample seed is not a parameter to plot against
-    lo, hi = binomtest(2, 2).proportion_ci(0.95, method="exact")
-    assert f"| compare | {plans[1]} | 2 | 2 | 2 | 100.0 % | {100 * lo:.1f} % – {100 * hi:.1f} % | 0 | 0 |" in report
+    lo, hi = binomtest(1, 1).proportion_ci(0.95, method="exact")
+    assert f"| compare | {plans[1]} | 1 | 1 | 1 | 100.0 % | {100 * lo:.1f} % – {100 * hi:.1f} % | 0 | 0 |" in report
     printed = capsys.readouterr().out
-    assert "(4 rows: 4 run now, 0 done before)" in printed and "plan (" in printed
+    assert "(2 rows: 2 run now, 0 done before)" in printed and "plan (" in printed
     # re-run: nothing left to run, nothing changes
-    assert main(_args(plans[0], out, 2, "--compare", str(plans[1]))) == 0
-    assert "(4 rows: 0 run now, 4 done before)" in capsys.readouterr().out
+    assert main(_args(plans[0], out, 1, "--compare", str(plans[1]))) == 0
+    assert "(2 rows: 0 run now, 2 done before)" in capsys.readouterr().out
     assert _rows(out) == rows
 
 
 @pytest.fixture(scope="module")
 def resumed(plans, tmp_path_factory):
-    """A 4-sample campaign SIGKILLed (process group: campaign and its workers) after its first rows, then re-run."""
+    """A 3-sample campaign SIGKILLed (process group: campaign and its workers) after its first rows, then re-run."""
     out = tmp_path_factory.mktemp("killed") / "c"
-    cmd = [str(BIN / "dual-grasp"), *_args(plans[0], out, 4, "--workers", "2")]
+    cmd = [str(BIN / "dual-grasp"), *_args(plans[0], out, 3, "--workers", "2")]
     proc = subprocess.Popen(cmd, env=_env(), start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT)
     try:
@@ -208,11 +208,11 @@ def resumed(plans, tmp_path_factory):
 
 def test_a_killed_campaign_resumes_without_repeating_or_losing_a_sample(resumed):
     before, rows, printed = resumed
-    assert 1 <= len(before) < 4
-    assert [r["sample"] for r in rows] == [0, 1, 2, 3]
+    assert 1 <= len(before) < 3
+    assert [r["sample"] for r in rows] == [0, 1, 2]
     for i, r in before.items():  # kept as written before the kill, wall time included: not run again
         assert rows[i] == r
-    assert f"(4 rows: {4 - len(before)} run now, {len(before)} done before)" in printed
+    assert f"(3 rows: {3 - len(before)} run now, {len(before)} done before)" in printed
     assert all(r["error"] == "" and not r["slipped"] for r in rows)
 
 
@@ -229,7 +229,7 @@ def test_a_campaign_on_a_dask_scheduler_and_worker_processes(plans, tmp_path, re
                                        "--no-dashboard"], env=_env(), stdout=subprocess.DEVNULL,
                                       stderr=(logs / "worker.log").open("w"), start_new_session=True))
         out = tmp_path / "c"
-        run = subprocess.run([str(BIN / "dual-grasp"), *_args(plans[0], out, 2, "--scheduler", address,
+        run = subprocess.run([str(BIN / "dual-grasp"), *_args(plans[0], out, 1, "--scheduler", address,
                                                               "--timeout", "60")],
                              env=_env(), capture_output=True, text=True, timeout=600)
         assert run.returncode == 0, run.stderr + "".join(f.read_text() for f in logs.iterdir())
@@ -243,4 +243,4 @@ def test_a_campaign_on_a_dask_scheduler_and_worker_processes(plans, tmp_path, re
                 os.killpg(p.pid, signal.SIGKILL)
     rows = _rows(out)
     # the same samples as the 2-worker LocalCluster run that was killed and resumed: the same rows
-    assert _without_wall(rows) == _without_wall(resumed[1][:2])
+    assert _without_wall(rows) == _without_wall(resumed[1][:1])

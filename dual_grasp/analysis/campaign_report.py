@@ -111,7 +111,7 @@ def slip_rates(rows: Sequence[Row], plans: Mapping[str, str]) -> list[SlipRate]:
 @dataclass(frozen=True)
 class VariedParam:
     """A parameter the campaign drew: its row column, how it was drawn (text), its unit and whether to plot slip
-    against it (not against a seed drawn per sample only to make the samples differ)."""
+    against it (not against a fixed value, nor a seed drawn per sample only to make the samples differ)."""
 
     key: str
     drawn: str
@@ -245,7 +245,7 @@ def write_campaign_report(rows: Sequence[Row], info: CampaignInfo,
     plots = []
     if any(r.ran for r in rates):
         for p in info.varied:
-            if p.plot and len({str(r[p.key]) for r in rows}) > 1:  # a fixed value gives no plot
+            if p.plot:
                 f = out / f"slip_vs_{p.key}.png"
                 plot_slip_against(rows, p, rates, f)
                 plots.append(f)

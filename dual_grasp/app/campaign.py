@@ -48,6 +48,7 @@ from dual_grasp.control.gains import AdmittanceGains, load_gains
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, Scene, load_scene
+from dual_grasp.model.uncertainty import RANGES, Member, member_scene
 from dual_grasp.resources import config_path
 from dual_grasp.sim.driver import PARAMS, PROFILES, FidelityProfile, fidelity_profile
 
@@ -80,8 +81,9 @@ VARY_KEYS: dict[str, VaryKey] = {k.name: k for k in (
     VaryKey("e_x", "float", "m", "box COM offset along x_l (eq 16)"),
     VaryKey("e_y", "float", "m", "box COM offset along y_l (eq 16)"),
     VaryKey("mu", "float", "1", "palm-box friction coefficient μ"),
-    VaryKey("fp_scale", "float", "1", "common-mode scale error of both F/T sensors (reading = (1 + this)·truth), "
-                                      "so the controllers squeeze f_p/(1 + this)"),
+    VaryKey("fp_scale", "float", "1", "the squeeze applied per newton of planned f_p (the uncertainty set's 1 + δ), "
+                                      "made by a common-mode scale error of both F/T sensors: they read 1/this of "
+                                      "the truth"),
     VaryKey("seed", "int", "", "seed of the fake hardware's random draws (sensor noise, bias, clocks)"),
     VaryKey("fidelity", "choice", "", f"fake hardware profile, {' | '.join(PROFILES)}"),
     *(VaryKey(p.name, "float", p.unit, p.doc) for p in PARAMS),
@@ -173,30 +175,29 @@ def parse_vary(text: str) -> Vary:
 
 def nominal_params(scene: Scene) -> dict[str, Value]:
     """A sample's parameters where nothing is drawn: the scene's box, no sensor scale error, the ur10e profile."""
-    return {"mass": scene.mass, "e_x": scene.e_x, "e_y": scene.e_y, "mu": scene.mu, "fp_scale": 0.0,
+    return {"mass": scene.mass, "e_x": scene.e_x, "e_y": scene.e_y, "mu": scene.mu, "fp_scale": 1.0,
             "seed": 0, "fidelity": "ur10e"}
 
 
 def truth_scene(scene: Scene, params: Mapping[str, Value]) -> Scene:
-    """The box a sample simulates: ``scene`` with its mass (inertia scaled with it), COM offset and μ.
+    """The box a sample simulates: the uncertainty set's member scene of its mass, COM offset and μ.
 
     Raises
     ------
     ConfigError
         A value the scene's declarations reject (mass or μ <= 0, the contact disc off the face), naming its key.
     """
-    mass = float(params["mass"])  # the scene checks the mass before the inertia scaled by it
-    return scene.with_overrides(mass=mass, inertia=scene.inertia * (mass / scene.mass), e_x=float(params["e_x"]),
-                                e_y=float(params["e_y"]), mu=float(params["mu"]))
+    return member_scene(scene, Member(*(float(params[k]) for k in RANGES)))
 
 
 def hardware(params: Mapping[str, Value]) -> tuple[FidelityProfile, float]:
-    """A sample's fake hardware: the profile with its seed and driver parameters, and the sensors' scale error."""
-    scale = float(params["fp_scale"])
-    if not scale > -1.0:
-        raise ConfigError("fp_scale", f"must be > -1 (a reading is (1 + fp_scale) times the truth), got {scale:g}")
+    """A sample's fake hardware: the profile with its seed and driver parameters, and the common-mode scale error
+    of both F/T sensors (``run_closed_loop``'s ``ft_scale``) that makes the controllers squeeze ``fp_scale``·f_p."""
+    squeeze = float(params["fp_scale"])
+    if not squeeze > 0.0:
+        raise ConfigError("fp_scale", f"must be > 0 (the squeeze applied per planned newton), got {squeeze:g}")
     overrides = {k: float(v) for k, v in params.items() if k in DRIVER_KEYS}
-    return fidelity_profile(str(params["fidelity"]), int(params["seed"]), **overrides), scale
+    return fidelity_profile(str(params["fidelity"]), int(params["seed"]), **overrides), 1.0 / squeeze - 1.0
 
 
 def check_vary(vary: Sequence[Vary], scene: Scene) -> None:
@@ -543,7 +544,7 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
                                   show_progress)
     store.compact()
     rows = [r for r in store.rows() if r["plan"] in plans and r["sample"] < spec.samples]
-    varied = [VariedParam(v.key, v.drawn(), VARY_KEYS[v.key].unit) for v in vary]
+    varied = [VariedParam(v.key, v.drawn(), VARY_KEYS[v.key].unit, plot=len(v.values) > 1) for v in vary]
     if "seed" not in {v.key for v in vary}:
         varied.append(VariedParam("seed", f"integer in [0, {DEFAULT_SEED_RANGE}), one per sample", "", plot=False))
     info = CampaignInfo(plans={label: str(f) for label, f in plan_files.items()},

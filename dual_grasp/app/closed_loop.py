@@ -25,6 +25,7 @@ from dual_grasp.model.path import ObjectMotion, rot_xyz
 from dual_grasp.model.plan import SCHEMA, Plan
 from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
+from dual_grasp.model.uncertainty import com_shift
 from dual_grasp.sim.driver import DriverArm, FidelityProfile, fidelity_profile
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.mjcf import SimParams
@@ -137,7 +138,7 @@ def run_closed_loop(
     box = np.eye(4)
     box[:3, :3] = rot_xyz(smp.theta[0])
     truth = truth or scene
-    box[:3, 3] = smp.r[0] + box[:3, :3] @ (scene.r_BE("left") - truth.r_BE("left"))
+    box[:3, 3] = smp.r[0] + box[:3, :3] @ com_shift(scene, truth)
     sim = Simulator(truth, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
     t_start = gains.presqueeze_time
     ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)

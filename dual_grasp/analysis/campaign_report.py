@@ -145,14 +145,14 @@ def _label(rate: SlipRate) -> str:
 
 def plot_slip_against(rows: Sequence[Row], param: VariedParam, rates: Sequence[SlipRate],
                       file: str | os.PathLike[str]) -> None:
-    """True slip (mm above, degrees below, log axes) of every sample that ran against ``param``, one colour per
-    plan, with the slip thresholds dashed."""
+    """True slip (mm above, degrees below, log axes) of every sample that ran against ``param``, one colour and
+    marker per plan (a cross over a dot where both plans' samples coincide), with the slip thresholds dashed."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained")
-    for rate, color in zip(rates, ("tab:blue", "tab:red", "tab:green"), strict=False):
+    for rate, color, marker in zip(rates, ("tab:blue", "tab:red"), ("o", "x"), strict=False):
         ran = [r for r in rows if r["plan"] == rate.label and not r["error"]]
         x = [r[param.key] for r in ran]
         for ax, col in zip(axes, ("slip_mm", "slip_deg"), strict=True):
-            ax.scatter(x, [max(r[col], _FLOOR) for r in ran], s=14, color=color, alpha=0.7,
+            ax.scatter(x, [max(r[col], _FLOOR) for r in ran], s=18, color=color, marker=marker, alpha=0.7,
                        label=_label(rate) if col == "slip_mm" else None)
     for ax, limit, unit, col in zip(axes, (TRUE_SLIP_MM, TRUE_SLIP_DEG), ("mm", "°"), ("slip_mm", "slip_deg"),
                                     strict=True):
@@ -184,13 +184,15 @@ def _fmt(v: Any) -> str:
 def _worst_table(rows: Sequence[Row], label: str, varied: Sequence[VariedParam]) -> list[str]:
     ran = sorted((r for r in rows if r["plan"] == label and not r["error"]), key=severity, reverse=True)[:WORST]
     keys = [p.key for p in varied]
-    head = ["sample", "slip mm", "slip °", "max coupled ratio", "ε_med L / R %", "ε_max L / R %", "aborted", *keys]
+    head = ["sample", "slip mm", "slip °", "max coupled ratio", "ε_med L / R %", "ε_max L / R %", "controllers", *keys]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in ran:
-        aborted = f"yes: {r['abort_reason']}" if r["aborted"] else "no"
+        controllers = (f"aborted, {r['abort_reason']}" if r["aborted"] else f"stopped, {r['stop_reason']}"
+                       if r["stop_reason"] else "ran to the end")
         cells = [str(r["sample"]), f"{r['slip_mm']:.2f}", f"{r['slip_deg']:.2f}", f"{r['max_coupled_ratio']:.3f}",
                  f"{r['eps_med_left']:+.1f} / {r['eps_med_right']:+.1f}",
-                 f"{r['eps_max_left']:+.1f} / {r['eps_max_right']:+.1f}", aborted, *(_fmt(r[k]) for k in keys)]
+                 f"{r['eps_max_left']:+.1f} / {r['eps_max_right']:+.1f}", controllers.replace("|", "/"),
+                 *(_fmt(r[k]) for k in keys)]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 

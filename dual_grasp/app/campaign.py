@@ -26,6 +26,7 @@ import hashlib
 import importlib
 import itertools
 import json
+import logging
 import math
 import os
 import time
@@ -466,8 +467,9 @@ def _client(cluster: Cluster) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     if cluster.scheduler is None:
-        with LocalCluster(n_workers=cluster.workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as local, Client(local) as client:
+        # errors only: a worker that dies is its sample's row, and Ctrl-C would print a screen of cancellations
+        with LocalCluster(n_workers=cluster.workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=logging.ERROR) as local, Client(local) as client:
             _load_on_workers(client, "--workers")
             yield client
         return

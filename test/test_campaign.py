@@ -20,11 +20,12 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.stats import binomtest
 
-from dual_grasp.analysis.campaign_report import clopper_pearson
-from dual_grasp.app.campaign import DEFAULT_SEED_RANGE, draw_params, parse_vary
+from dual_grasp.analysis.campaign_report import CampaignInfo, clopper_pearson, write_campaign_report
+from dual_grasp.app.campaign import DEFAULT_SEED_RANGE, CampaignStore, draw_params, parse_vary, row_schema, run_sample
 from dual_grasp.app.closed_loop import with_constant_fp
 from dual_grasp.cli import main
 from dual_grasp.model.path import motion_path
+from dual_grasp.model.plan import Plan
 from dual_grasp.planning import PlanOptions, plan_grasp
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -180,6 +181,27 @@ def test_local_cluster_campaign_against_a_control_plan(plans, tmp_path, capsys, 
     assert main(_args(plans[0], out, 1, "--compare", str(plans[1]))) == 0
     assert "(2 rows: 0 run now, 2 done before)" in capsys.readouterr().out
     assert _rows(out) == rows
+    # more samples: only the new ones run, the first keep their rows
+    assert main(_args(plans[0], out, 2, "--compare", str(plans[1]))) == 0
+    assert "(4 rows: 2 run now, 2 done before)" in capsys.readouterr().out
+    grown = _rows(out)
+    assert [(r["plan"], r["sample"]) for r in grown] == [("compare", 0), ("compare", 1), ("plan", 0), ("plan", 1)]
+    assert [grown[0], grown[2]] == rows
+
+
+def test_a_failing_sample_is_a_row_with_its_error(plans, scene, gains, tmp_path):
+    params = {**draw_params([], 7, 0, scene), "mass": -1.0}  # past the flag checks, as a broken worker could
+    row = run_sample("plan", 0, params, Plan.read_json(plans[0]), scene, gains, 0.2)
+    assert row["error"].startswith("ConfigError: box.mass: must be > 0") and row["slip_mm"] is None
+    store = CampaignStore(tmp_path, row_schema([]))
+    store.start({"schema": "test"})
+    store.add(row)
+    store.compact()
+    assert store.rows() == [row]
+    info = CampaignInfo(plans={"plan": str(plans[0])}, scene="shipped", seed=7, samples=1, hold=0.2, varied=[])
+    report, plots = write_campaign_report(store.rows(), info, tmp_path)
+    text = report.read_text(encoding="utf-8")
+    assert "| plan | 0 | ConfigError: box.mass: must be > 0" in text and "| plan | " in text and plots == []
 
 
 @pytest.fixture(scope="module")

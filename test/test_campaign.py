@@ -198,7 +198,8 @@ def test_a_failing_sample_is_a_row_with_its_error(plans, scene, gains, tmp_path)
     store.add(row)
     store.compact()
     assert store.rows() == [row]
-    info = CampaignInfo(plans={"plan": str(plans[0])}, scene="shipped", seed=7, samples=1, hold=0.2, varied=[])
+    info = CampaignInfo(plans={"plan": str(plans[0])}, made_for={"plan": "3d1"}, scene="shipped", seed=7, samples=1,
+                        hold=0.2, varied=[])
     report, plots = write_campaign_report(store.rows(), info, tmp_path)
     text = report.read_text(encoding="utf-8")
     assert "| plan | 0 | ConfigError: box.mass: must be > 0" in text and "| plan | " in text and plots == []

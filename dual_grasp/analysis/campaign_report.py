@@ -126,12 +126,14 @@ class CampaignInfo:
     Attributes
     ----------
     plans : label -> plan file, in report order (the campaign's plan first).
+    made_for : label -> what the plan was made for (motion, f_p mode, one box or the set it holds).
     scene : the scene the controllers used.
     seed, samples, hold : campaign seed, samples per plan, s of hold after s = 1.
     varied : the drawn parameters, in ``--vary`` order.
     """
 
     plans: Mapping[str, str]
+    made_for: Mapping[str, str]
     scene: str
     seed: int
     samples: int
@@ -206,7 +208,9 @@ def render_campaign_report(rows: Sequence[Row], info: CampaignInfo, plots: Seque
              "one run of the closed loop without ROS (`dual-grasp campaign`), the controllers on the plan's scene "
              f"({info.scene}), the simulated box and the fake hardware as drawn below. A sample **slipped** when "
              f"its true slip (contact against box, either palm) exceeds {TRUE_SLIP_MM:g} mm or {TRUE_SLIP_DEG:g}°.",
-             "", "| parameter | drawn |", "|---|---|"]
+             ""]
+    lines += [f"- {label} ({FsPath(f).name}): {info.made_for[label]}" for label, f in info.plans.items()]
+    lines += ["", "| parameter | drawn |", "|---|---|"]
     lines += [f"| {p.key} | {p.drawn} |" for p in info.varied]
     lines += ["", "## Slip rate", "",
               f"| plan | file | samples | ran | slipped | rate | {100 * CONFIDENCE:.0f} % interval (Clopper-Pearson) "

@@ -175,7 +175,7 @@ def parse_vary(text: str) -> Vary:
 
 
 def nominal_params(scene: Scene) -> dict[str, Value]:
-    """A sample's parameters where nothing is drawn: the scene's box, no sensor scale error, the ur10e profile."""
+    """A sample's parameters where nothing is drawn: the scene's box, the planned squeeze, the ur10e profile."""
     return {"mass": scene.mass, "e_x": scene.e_x, "e_y": scene.e_y, "mu": scene.mu, "fp_scale": 1.0,
             "seed": 0, "fidelity": "ur10e"}
 
@@ -450,6 +450,14 @@ def _read_plan(file: FsPath, flag: str) -> Plan:
         raise ConfigError(flag, f"{file}: {exc}") from None
 
 
+def _made_for(plan: Plan) -> str:
+    """What a plan was made for, for the report: its motion, f_p mode, and the set it holds if it is robust."""
+    u = plan.uncertainty if plan.robust else None
+    held = "one box (nominal)" if u is None else "the set " + ", ".join(
+        [f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in u.ranges().items()] + [f"squeeze 1 ± {u.tracking_error:g}"])
+    return f"{plan.motion}, {plan.fp_mode} f_p, {held}"
+
+
 def _check_spec(spec: CampaignSpec, cluster: Cluster) -> None:
     if spec.samples < 1:
         raise ConfigError("--samples", f"must be >= 1, got {spec.samples}")
@@ -550,6 +558,7 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
     if "seed" not in {v.key for v in vary}:
         varied.append(VariedParam("seed", f"integer in [0, {DEFAULT_SEED_RANGE}), one per sample", "", plot=False))
     info = CampaignInfo(plans={label: str(f) for label, f in plan_files.items()},
+                        made_for={label: _made_for(p) for label, p in plans.items()},
                         scene=str(spec.scene) if spec.scene is not None else "the shipped config/scene.yaml",
                         seed=spec.seed, samples=spec.samples, hold=spec.hold, varied=varied)
     report, plots = write_campaign_report(rows, info, out)

@@ -538,8 +538,10 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
         "files": {"plans": {label: str(f) for label, f in plan_files.items()}, "scene": str(scene_file)},
     }
     store.check(definition)
-    done = {(r["plan"], r["sample"]) for r in store.rows()}
-    jobs = [(label, i) for label in plans for i in range(spec.samples) if (label, i) not in done]
+    earlier = store.rows()
+    done = {(r["plan"], r["sample"]) for r in earlier}
+    # sample by sample, each with every plan: a campaign stopped half-way has both plans on the same samples
+    jobs = [(label, i) for i in range(spec.samples) for label in plans if (label, i) not in done]
     total = len(plans) * spec.samples
     resumed = total - len(jobs)
     start_s = samples_s = 0.0
@@ -550,7 +552,7 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
             workers = len(client.scheduler_info()["workers"])
             start_s = time.perf_counter() - t0
             store.start(definition)
-            samples_s = _run_jobs(client, jobs, plans, scene, gains, spec, vary, store, resumed, total,
+            samples_s = _run_jobs(client, jobs, plans, scene, gains, spec, vary, store, earlier, total,
                                   show_progress)
     store.compact()
     rows = [r for r in store.rows() if r["plan"] in plans and r["sample"] < spec.samples]
@@ -569,8 +571,9 @@ def run_campaign(spec: CampaignSpec, out: FsPath, cluster: Cluster | None = None
 
 def _run_jobs(client: Any, jobs: Sequence[tuple[str, int]], plans: Mapping[str, Plan], scene: Scene,
               gains: AdmittanceGains, spec: CampaignSpec, vary: Sequence[Vary], store: CampaignStore,
-              resumed: int, total: int, show_progress: bool) -> float:
-    """Submit ``jobs`` to ``client`` and write each row as it finishes; returns the wall time (s) they took."""
+              earlier: Sequence[Mapping[str, Any]], total: int, show_progress: bool) -> float:
+    """Submit ``jobs`` to ``client`` and write each row as it finishes, the progress counting the ``earlier``
+    rows too; returns the wall time (s) the jobs took."""
     from distributed import as_completed
 
     t0 = time.perf_counter()
@@ -582,7 +585,10 @@ def _run_jobs(client: Any, jobs: Sequence[tuple[str, int]], plans: Mapping[str, 
         fut = client.submit(run_sample, label, i, params, shared[label], scene_f, gains_f, spec.hold, pure=False)
         futures[fut] = (label, i, params)
     bar = Progress(0.0, float(total)) if show_progress else None
-    finished = slips = failed = 0
+    mine = [r for r in earlier if r["plan"] in plans and r["sample"] < spec.samples]
+    resumed, finished = len(mine), 0
+    failed = sum(bool(r["error"]) for r in mine)
+    slips = {label: sum(bool(r["slipped"]) for r in mine if r["plan"] == label) for label in plans}
     for fut in as_completed(futures):
         label, i, params = futures.pop(fut)
         try:
@@ -591,13 +597,14 @@ def _run_jobs(client: Any, jobs: Sequence[tuple[str, int]], plans: Mapping[str, 
             row = failed_row(label, i, params, f"{type(exc).__name__}: {exc}", math.nan)
         store.add(row)
         finished += 1
-        slips += bool(row["slipped"])
+        slips[label] += bool(row["slipped"])
         failed += bool(row["error"])
         if bar is not None:
             wall = time.perf_counter() - t0
             rate = finished / wall if wall > 0 else 0.0
             eta = _duration((len(jobs) - finished) / rate) if rate > 0 else "-"
-            bar.show((resumed + finished) / total, f"{resumed + finished}/{total} samples, {slips} slipped, "
+            slipped = ", ".join(f"{k} {n}" for k, n in slips.items()) if len(slips) > 1 else slips["plan"]
+            bar.show((resumed + finished) / total, f"{resumed + finished}/{total} samples, slipped: {slipped}, "
                                                    f"{failed} failed, {rate:.2f} samples/s, ETA {eta}")
     if bar is not None:
         bar.done()

@@ -93,7 +93,7 @@ class Probe:
     def start(self) -> None:
         plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.4]), np.zeros(3), 30.0, duration=0.2)
         self.pub_plan.publish(plan_to_msg(plan, Time(sec=1)))
-        self.spin_until(lambda: self.hw.sim is not None)
+        self.spin_until(lambda: self.hw.started)
 
     def call(self, side: str, name: str) -> Trigger.Response:
         client = self.node.create_client(Trigger, driver_service(side, name))

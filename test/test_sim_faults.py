@@ -63,8 +63,8 @@ def test_every_form(spec, kind, side, t, duration):
     ("stall:left@1+", "DURATION '' is not a time; write it as 0.08, 0.08s or 80ms"),
     ("stall:left@1+80us", "DURATION '80us' is not a time"),
     ("stall:left@1+eighty", "DURATION 'eighty' is not a time"),
-    ("protective_stop:left@1+80ms", "protective_stop does not last and takes no +DURATION (only stall does); "
-                                    "write 'protective_stop:left@0.5'"),
+    ("protective_stop:left@1+80ms", "protective_stop does not last and takes no +DURATION (only stall and "
+                                    "stall_wrench do); write 'protective_stop:left@0.5'"),
     ("kill:right@1+0.1", "kill does not last"),
 ])
 def test_every_error_form(spec, what):
@@ -82,8 +82,8 @@ def test_not_a_string():
 
 
 def test_every_kind_has_a_form():
-    written = {"protective_stop:left@0", "program_stop:left@0", "stall:left@0+1", "kill:left@0", "sign:left",
-               "tare_fail:left", "frame:left"}
+    written = {"protective_stop:left@0", "program_stop:left@0", "stall:left@0+1", "stall_wrench:left@0+1",
+               "kill:left@0", "sign:left", "tare_fail:left", "frame:left"}
     assert {parse_fault(s).kind for s in written} == set(KINDS)
 
 
@@ -103,6 +103,13 @@ def test_schedule_stall_window():
     assert not sch.stalled("left", 0.28 + 1e-9)
     assert not any(sch.stalled("right", s) for s in (0.2, 0.25))
     assert sch.due("left", -math.inf, 10.0) == ()  # a stall is a window, not a one-shot fault
+
+
+def test_schedule_stall_wrench_stops_only_the_wrench():
+    sch = FaultSchedule.from_specs(["stall_wrench:left@0.2+80ms", "stall:right@0.2+80ms"])
+    assert sch.wrench_stalled("left", 0.25) and not sch.stalled("left", 0.25)
+    assert not sch.wrench_stalled("left", 0.19) and not sch.wrench_stalled("left", 0.29)
+    assert sch.wrench_stalled("right", 0.25) and sch.stalled("right", 0.25)  # a stall stops the wrench too
 
 
 def test_schedule_one_shot_faults_once_each():

@@ -1,8 +1,15 @@
 """fake_hardware_node: the MuJoCo simulator (dual_grasp.sim) behind the UR ROS 2 driver topics.
 
-On the first ``/dual_grasp/plan`` it builds the scene with the arms at the plan's q(0) and the box
-on its support at the plan's start pose; the support is removed when the node's clock reaches the
-plan's stamp (s = 0, i.e. after the controllers' pre-squeeze). Every 2 ms step it publishes
+At start-up it builds the scene with the box on its support at the start of the shipped motion
+``motion`` and the arms at that start (the IK branch nearest their home postures, as the planner
+takes it), so it offers the drivers' topics and services before any plan, as a real driver does from
+its start: in realtime it streams at rest from the start of :meth:`FakeHardwareNode.spin`. The first
+``/dual_grasp/plan`` whose start (the arms' q(0), the box pose) differs rebuilds the scene there ("moved
+the arms to the plan's start"; the clock runs on); the support is removed when the node's clock reaches
+the plan's stamp (s = 0, i.e. after the controllers' pre-squeeze) once both palms squeeze the box. In
+lockstep nothing is stepped before the first plan (the lockstep clock only advances as the controllers
+answer, and the plan's stamp is on that clock: sim time 0 is the plan's arrival, as before); the
+services answer and ``robot_program_running`` is latched meanwhile. Every 2 ms step it publishes
 ``/clock``, ``/<side>/joint_states``, ``/<side>/force_torque_sensor_broadcaster/wrench`` (UR-driver
 convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/contact_wrench``
 (palm on object, F_0, about the contact point), and takes
@@ -15,7 +22,7 @@ Modes (parameter ``mode``): ``lockstep`` — sim time, one step as soon as both 
 answered the last readings (run the controllers with ``trigger:=joint_states watchdog:=false``);
 the stamps and ``/clock`` are the sim time.
 ``realtime`` — on the system clock, like the UR driver: the stamps (and ``/clock``) are the sim time
-counted from the system time at which the scene was built, so the other nodes run with
+counted from the system time of its first reading, so the other nodes run with
 ``use_sim_time:=false`` as on the robots, and nobody has to follow a 500 Hz ``/clock``. Counting sim
 time rather than reading the system time keeps the stamps true to the physics when a step comes late
 (the plan reference of controllers stepping on these stamps then waits for the arms, instead of
@@ -31,9 +38,13 @@ this VM). One thread, so a step never waits for the GIL held by a preempted exec
 period statistics are logged when the node is destroyed (:attr:`FakeHardwareNode.period_summary`).
 Run it in a process of its own (the demo's ``--processes``): controllers sharing its thread delay its
 steps.
-Parameters: ``mode``, ``scene_file`` ('' = shipped), ``realtime_priority`` (1-99, 0 = normal
-scheduling; default 50), ``spin_wait`` (s, default 0.0002), ``cpu_dma_latency`` (µs, default 0; −1 = leave
-the system's setting).
+Parameters: ``mode``, ``scene_file`` ('' = shipped), ``motion`` (the start-up posture), ``drivers`` (the
+arms whose driver runs: a cell with one driver down offers only the other's topics and services; the
+other arm stands still), ``realtime_priority`` (1-99, 0 = normal scheduling; default 50), ``spin_wait``
+(s, default 0.0002), ``cpu_dma_latency`` (µs, default 0; −1 = leave the system's setting), the fidelity
+profile, ``fault`` and ``fault_clock`` (``plan``: a fault's T is plan time and no timed fault acts before a
+plan; ``startup``: T counts from the first reading, for checks without a plan such as ``dual-grasp
+preflight`` against a stalled stream).
 """
 
 from __future__ import annotations
@@ -62,9 +73,10 @@ from std_srvs.srv import Trigger
 
 from dual_grasp import topics
 from dual_grasp.errors import DualGraspError
-from dual_grasp.model.kinematics import UR10E_DH
-from dual_grasp.model.path import rot_xyz
-from dual_grasp.model.scene import SIDES, load_scene
+from dual_grasp.model.kinematics import UR10E_DH, Arm
+from dual_grasp.model.palms import palm_motion
+from dual_grasp.model.path import ObjectMotion, motion_path, rot_xyz
+from dual_grasp.model.scene import SIDES, Scene, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
@@ -77,6 +89,9 @@ from dual_grasp.sim.pacing import Pacer, PeriodSummary
 from dual_grasp.sim.simulator import Readings, Simulator
 
 MODES = ("lockstep", "realtime")
+FAULT_CLOCKS = ("plan", "startup")
+DRIVERS = ("left,right", "left", "right")
+START_TOLERANCE = 1e-6  # rad and m: a plan whose start differs from the scene's by more rebuilds it there
 PERIOD = 0.002  # s, one physics step
 PAD_DECIMATION = 5  # /sim/<side>/pad_pose every 5th step (100 Hz)
 NODE_NAME = "fake_hardware_node"
@@ -84,6 +99,10 @@ PARAMS = (
     NodeParam("mode", "lockstep", "lockstep: sim time, a step once both controllers answered; realtime: 2 ms "
               "wall-clock steps", choices=MODES),
     NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
+    NodeParam("motion", "6d1", "shipped motion (config/paths) at whose start the arms and the box stand from "
+              "start-up, until a plan starting elsewhere arrives"),
+    NodeParam("drivers", "left,right", "the arms whose UR driver runs (topics, services); the other stands still",
+              choices=DRIVERS),
     NodeParam("realtime_priority", 50, "realtime: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling",
               low=0, high=99),
     NodeParam("spin_wait", 0.0002, "realtime: the last part of each period polled instead of slept", "s",
@@ -94,6 +113,8 @@ PARAMS = (
               "program state); ideal: one clock, perfect sensors, instant actuators", choices=PROFILES),
     NodeParam("seed", 0, "seed of the fidelity profile's random draws (bias, phase, noise)", low=0, high=2**31 - 1),
     NodeParam("fault", "", "injected faults, comma-separated KIND:SIDE[@T][+DURATION] (docs/fidelity.md); '' = none"),
+    NodeParam("fault_clock", "plan", "a fault's T: plan time (s = 0 at the plan's stamp; none acts before a plan), "
+              "or s since the first reading (checks without a plan)", choices=FAULT_CLOCKS),
     *(NodeParam(p.name, p.default, p.doc, p.unit, low=p.low, high=p.high) for p in DRIVER_PARAMS),
 )
 
@@ -115,37 +136,48 @@ class FakeHardwareNode(Node):
                                         **node_overrides({p.name: float(v[p.name]) for p in DRIVER_PARAMS}))
         specs = [f.strip() for f in str(v["fault"]).split(",") if f.strip()]
         self.faults = FaultSchedule.from_specs(specs)
-        self.arms: dict[str, DriverArm] = {}
-        self._s_prev = -math.inf  # plan time of the previous step (fault schedule)
+        self.fault_clock = str(v["fault_clock"])
+        self.motion = str(v["motion"])
+        box, q_left, q_right = start_posture(self.scene, self.motion)
+        self.sim = Simulator(self.scene, UR10E_DH, box, q_left, q_right)
+        self._start = (box, q_left, q_right)  # what the scene was built at
+        driven = str(v["drivers"]).split(",")
+        self.arms: dict[str, DriverArm] = {}  # the arms whose driver runs
+        for s in driven:
+            mass, com = self.sim.tool(s)
+            self.arms[s] = DriverArm(self.profile, s, self.scene.qd_hw_max, mass, com, self.scene.g_vec, PERIOD,
+                                     self.faults.wrench_sign(s), self.faults.tare_fail(s), self.faults.wrong_frame(s))
+        self._s_prev = -math.inf  # fault time of the previous step (fault schedule)
         self._readings: dict[str, np.ndarray] = {}  # the F/T readings of the last step, as the drivers publish them
-        self.sim: Simulator | None = None
-        self._t0 = 0.0  # s, the clock at sim time 0
+        self._t0 = 0.0  # s, the clock at sim time 0 (realtime: set by the first reading)
+        self.started = False  # the first reading is out (realtime: spin began; lockstep: the first plan came)
+        self.planned = False  # the first plan came (later ones are ignored)
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
-        self._answered = {s: False for s in SIDES}
+        self._answered = {s: False for s in driven}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK_TOPIC, 10)
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states_topic(s), qos_profile_sensor_data)
-                       for s in SIDES}
+                       for s in driven}
         self.pub_ft = {s: self.create_publisher(WrenchStamped, topics.wrench_topic(s),
-                                                qos_profile_sensor_data) for s in SIDES}
+                                                qos_profile_sensor_data) for s in driven}
         self.pub_cw = {s: self.create_publisher(WrenchStamped, topics.contact_wrench_topic(s), 10) for s in SIDES}
         self.pub_pose = self.create_publisher(PoseStamped, topics.OBJECT_POSE_TOPIC, 10)
         self.pub_pad = {s: self.create_publisher(PoseStamped, topics.pad_pose_topic(s), 10) for s in SIDES}
-        self.pub_running = {s: self.create_publisher(Bool, topics.program_running_topic(s), LATCHED_QOS) for s in SIDES}
-        self.pub_scaling = {s: self.create_publisher(Float64, topics.speed_scaling_topic(s), 10) for s in SIDES}
-        self._running_sent: dict[str, bool | None] = {s: None for s in SIDES}
-        for s in SIDES:
+        self.pub_running = {s: self.create_publisher(Bool, topics.program_running_topic(s), LATCHED_QOS)
+                            for s in driven}
+        self.pub_scaling = {s: self.create_publisher(Float64, topics.speed_scaling_topic(s), 10) for s in driven}
+        self._running_sent: dict[str, bool | None] = {s: None for s in driven}
+        for s in driven:
             for name, call in (("zero_ftsensor", DriverArm.zero_ftsensor),
                                ("hand_back_control", DriverArm.hand_back_control),
                                ("stop", DriverArm.dashboard_stop), ("play", DriverArm.dashboard_play)):
                 self.create_service(Trigger, topics.driver_service(s, name),
                                     lambda req, resp, s=s, name=name, call=call: self._on_trigger(s, name, call, resp))
-        for s in SIDES:
             self.create_subscription(Float64MultiArray, topics.command_topic(s),
                                      lambda data, s=s: self._on_command(s, data), 10, raw=True)
         self.create_subscription(GraspPlan, topics.PLAN_TOPIC, self._on_plan, PLAN_QOS)
-        self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in SIDES}
-        self._ft: dict[str, cdr.WrenchStampedCodec] = {}
+        self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in driven}
+        self._ft = {s: cdr.WrenchStampedCodec(arm.frame_id) for s, arm in self.arms.items()}
         self._cw = cdr.WrenchStampedCodec("world")
         self._pose = cdr.PoseStampedCodec("world")
         self._quat = np.zeros(4)
@@ -154,6 +186,7 @@ class FakeHardwareNode(Node):
             self.create_timer(0.05, self._kick)  # re-send the inputs of a controller that has not answered
         self.stamp = self.sim_clock()  # s, clock of the last published readings (sim time or system time)
         self.pub_clock.publish(cdr.encode_clock(*cdr.split_ns(round(self.stamp * 1e9))))
+        self._publish_running()
         self.steps = 0  # physics steps taken
         self.published = 0  # readings published (one message on each of the 8 topics; /clock has one more)
         self.resent = 0  # joint states + F/T wrenches re-sent by the lockstep watchdog
@@ -161,60 +194,74 @@ class FakeHardwareNode(Node):
         self.paused = False  # hold the sim still (lockstep: answers are kept; :meth:`resume` steps)
         self.on_step: Callable[[Simulator], None] | None = None  # called after every step (e.g. video frames)
         self._pause_at: tuple[float, Future] | None = None
+        faults = ", faults " + ", ".join(f.spec for f in self.faults.faults) if self.faults.faults else ""
+        self.get_logger().info(f"scene built at the start of {self.motion!r} ({self.profile.name} fidelity, seed "
+                               f"{self.profile.seed}{faults}; drivers: {', '.join(driven)}); "
+                               + ("streaming at rest" if self.mode == "realtime" else "waiting for a plan"))
 
     def sim_clock(self) -> float:
-        """s, this node's clock: the sim time; in realtime counted from the system time at which the
-        scene was built (before: the system time), so stamps follow the physics even after a late step."""
-        if self.sim is None:
-            return time.time() if self.mode == "realtime" else 0.0
+        """s, this node's clock: the sim time; in realtime counted from the system time of the first
+        reading (before it: the system time), so stamps follow the physics even after a late step."""
+        if self.mode == "realtime" and not self.started:
+            return time.time()
         return self._t0 + self.sim.t
 
+    def _first_reading(self) -> None:
+        """One settling step at rest, published: in lockstep on the first plan, so no reading carries the stamp
+        0 (readers take it for "unset"); in realtime when spin begins, which anchors the clock."""
+        self.started = True
+        if self.mode == "realtime":
+            self._t0 = time.time() - self.sim.t
+        self._answered = dict.fromkeys(self._answered, False)
+        self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
+        self.steps += 1
+
     def _on_plan(self, msg: GraspPlan) -> None:
-        if self.sim is not None:
+        if self.planned:
             return
         try:
             plan = msg_to_plan(msg)
         except DualGraspError as exc:
             self.get_logger().error(f"plan rejected: {exc}")
             return
+        self.planned = True
         smp = plan.samples
         box = np.eye(4)
         box[:3, :3] = rot_xyz(smp.theta[0])
         box[:3, 3] = smp.r[0]
-        self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
-        for s in SIDES:
-            mass, com = self.sim.tool(s)
-            self.arms[s] = DriverArm(self.profile, s, self.scene.qd_hw_max, mass, com, self.scene.g_vec, PERIOD,
-                                     self.faults.wrench_sign(s), self.faults.tare_fail(s),
-                                     self.faults.wrong_frame(s))
-            self._ft[s] = cdr.WrenchStampedCodec(self.arms[s].frame_id)
-        self._t0 = time.time() if self.mode == "realtime" else 0.0
+        start = (box, smp.q_left[0], smp.q_right[0])
+        if max(float(np.max(np.abs(a - b))) for a, b in zip(start, self._start, strict=True)) > START_TOLERANCE:
+            t = self.sim.t
+            self.sim = Simulator(self.scene, UR10E_DH, *start)
+            self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)
+            self._start = start
+            self.get_logger().info(f"moved the arms to the plan's start ({plan.motion!r} does not start where "
+                                   f"{self.motion!r} does)")
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        faults = ", faults " + ", ".join(f.spec for f in self.faults.faults) if self.faults.faults else ""
-        self.get_logger().info(f"scene built for {plan.motion!r} ({self.profile.name} fidelity, seed "
-                               f"{self.profile.seed}{faults}); the support lets go from t = {self.t_release:.3f} s "
-                               "once both palms squeeze the box")
-        # one settling step at rest first: no reading carries the stamp 0, which readers take for "unset"
-        self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
-        self.steps += 1
+        self.get_logger().info(f"plan {plan.motion!r}: the support lets go from t = {self.t_release:.3f} s once "
+                               "both palms squeeze the box")
+        if self.mode == "lockstep":
+            self._first_reading()
 
     def spin(self, executor: Executor, until: Callable[[], bool] | None = None) -> None:
         """Run ``executor`` (which has this node) until ``until()`` is true (default: the context ends);
         ``run_node``'s loop.
 
-        Lockstep: the executor alone (steps happen in the command callbacks). Realtime: messages are
-        taken while waiting for each deadline and the step runs at it, in this thread, raised to
-        SCHED_FIFO ``realtime_priority`` and with the CPU latency request held for the duration (a
-        warning if the OS refuses either).
+        Lockstep: the executor alone (steps happen in the command callbacks). Realtime: the first call
+        publishes the first reading (the clock starts there); messages are taken while waiting for each
+        deadline and the step runs at it, in this thread, raised to SCHED_FIFO ``realtime_priority`` and
+        with the CPU latency request held for the duration (a warning if the OS refuses either).
         """
         done = until or (lambda: not self.context.ok())
         if self.mode == "lockstep":
             while not done():
                 executor.spin_once(timeout_sec=0.1)
             return
+        if not self.started:
+            self._first_reading()
         with self._realtime_priority(), self._cpu_latency():
             while not done():
-                if self.sim is None or self.paused:
+                if self.paused:
                     executor.spin_once(timeout_sec=0.05)
                     continue
                 self._pacer.wait(lambda timeout: executor.spin_once(timeout_sec=timeout))
@@ -273,16 +320,15 @@ class FakeHardwareNode(Node):
         except (ValueError, struct.error):
             qd = np.zeros(0)
         self._qd[side] = qd if qd.shape == (6,) and np.all(np.isfinite(qd)) else np.zeros(6)
-        if side in self.arms:
-            self.arms[side].cmd(self.sim.t, self._qd[side])  # the arms' clock: sim time
+        self.arms[side].cmd(self.sim.t, self._qd[side])  # the arms' clock: sim time
         self._answered[side] = True
-        if self.mode == "lockstep" and self._all_answered() and not self.paused:
+        if self.mode == "lockstep" and self.started and self._all_answered() and not self.paused:
             self._step()
 
     def resume(self) -> None:
         """Lockstep: end a pause; steps at once if both controllers have answered meanwhile."""
         self.paused = False
-        if self.mode == "lockstep" and self._all_answered():
+        if self.mode == "lockstep" and self.started and self._all_answered():
             self._step()
 
     def _kick(self) -> None:
@@ -291,26 +337,30 @@ class FakeHardwareNode(Node):
         ground truth are not repeated, so their stamps stay strictly increasing."""
         stalled = self.steps == self._steps_at_kick
         self._steps_at_kick = self.steps
-        if stalled and self.sim is not None and not self.paused and not self._all_answered():
+        if stalled and self.started and not self.paused and not self._all_answered():
             self._publish(self.sim.readings(), inputs_only=True)
 
+    def _fault_time(self, t: float) -> float:
+        """s on the faults' clock at this node's time ``t``: plan time (``-inf`` before a plan), or with
+        ``fault_clock: startup`` the time since the first reading."""
+        return t - (self._t0 if self.fault_clock == "startup" else self.t_release)
+
     def _step(self) -> None:
-        if self.sim is None or self.paused:
+        if self.paused:
             return
-        for s in SIDES:
-            self._answered[s] = False
+        self._answered = dict.fromkeys(self._answered, False)
         t = self.sim_clock()
         if self.sim.supported and t >= self.t_release and self.sim.palms_squeeze():
             self.sim.release_support()
-        s_plan = t - self.t_release
+        s_fault = self._fault_time(t)
         for side, arm in self.arms.items():
-            for f in self.faults.due(side, self._s_prev, s_plan):
+            for f in self.faults.due(side, self._s_prev, s_fault):
                 if f.kind == "protective_stop":
                     arm.protective_stop(f"fault {f.spec}")
                 elif f.kind == "program_stop":
                     arm.dashboard_stop()
-        self._s_prev = s_plan
-        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD) for s in SIDES}
+        self._s_prev = s_fault
+        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD) if s in self.arms else np.zeros(6) for s in SIDES}
         r = self.sim.step(qd["left"], qd["right"])
         for side, arm in self.arms.items():
             if arm.check_safety(r.wrench[side][:3], r.qd[side]):
@@ -325,15 +375,16 @@ class FakeHardwareNode(Node):
             self._pause_at = None
 
     def _all_answered(self) -> bool:
-        """Lockstep: both controllers answered, or the arm whose streams are stalled (its controller cannot)."""
-        s_plan = self.sim_clock() - self.t_release
-        return all(a or self.faults.stalled(s, s_plan) for s, a in self._answered.items())
+        """Lockstep: the controllers of both driven arms answered, or the arm whose streams are stalled (its
+        controller cannot)."""
+        s_fault = self._fault_time(self.sim_clock())
+        return all(a or self.faults.stalled(s, s_fault) for s, a in self._answered.items())
 
     def _publish(self, r: Readings, inputs_only: bool = False) -> None:
         if not inputs_only:  # a re-send keeps the stamp of the readings it repeats
             self.stamp = self.sim_clock()
-            self._readings = {s: self.arms[s].wrench_reading(r.t, r.wrench[s], self.sim.palm_pose(s)[:3, :3])
-                              for s in SIDES}
+            self._readings = {s: arm.wrench_reading(r.t, r.wrench[s], self.sim.palm_pose(s)[:3, :3])
+                              for s, arm in self.arms.items()}
         sec, nsec = cdr.split_ns(round(self.stamp * 1e9))
         if inputs_only:
             self.resent += 1
@@ -341,37 +392,38 @@ class FakeHardwareNode(Node):
             self.published += 1
             self.pub_clock.publish(cdr.encode_clock(sec, nsec))
         # each arm's driver stamps its broadcasters with its own clock (phase, jitter, gap between them)
-        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in self.arms[s].stamps(self.steps, self.stamp)]
-                  for s in SIDES}
-        live = [s for s in SIDES if not self.faults.stalled(s, self.stamp - self.t_release)]
+        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in arm.stamps(self.steps, self.stamp)]
+                  for s, arm in self.arms.items()}
+        s_fault = self._fault_time(self.stamp)
+        live = [s for s in self.arms if not self.faults.stalled(s, s_fault)]
         for s in live:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
-            self.pub_ft[s].publish(self._ft[s].encode(*stamps[s][1], self._readings[s].tolist()))
+            if not self.faults.wrench_stalled(s, s_fault):
+                self.pub_ft[s].publish(self._ft[s].encode(*stamps[s][1], self._readings[s].tolist()))
         if not inputs_only:
             self._publish_truth(sec, nsec, r)
-            self._publish_state()
+            self._publish_running()
+            if self.published % 50 == 1:  # speed scaling at 10 Hz
+                for s, arm in self.arms.items():
+                    self.pub_scaling[s].publish(Float64(data=arm.speed_scaling))
         for s in live:
             self.pub_js[s].publish(self._js[s].encode(*stamps[s][0], r.q[s].tolist(), r.qd[s].tolist()))
 
-    def _publish_state(self) -> None:
-        """robot_program_running on every change (transient local), speed scaling at 10 Hz."""
+    def _publish_running(self) -> None:
+        """robot_program_running of each driven arm on every change (transient local)."""
         for s, arm in self.arms.items():
             if arm.program_running != self._running_sent[s]:
                 self._running_sent[s] = arm.program_running
                 self.pub_running[s].publish(Bool(data=arm.program_running))
-            if self.published % 50 == 1:
-                self.pub_scaling[s].publish(Float64(data=arm.speed_scaling))
 
     def _on_trigger(self, side: str, name: str, call: Callable[[DriverArm], bool],
                     resp: Trigger.Response) -> Trigger.Response:
         """A driver service (std_srvs/Trigger) of one arm: answered like the UR driver's, success and a message."""
-        arm = self.arms.get(side)
-        if arm is None:
-            resp.success, resp.message = False, "no robot yet: the fake hardware builds it on the first plan"
-            return resp
+        arm = self.arms[side]
         resp.success = bool(call(arm))
         resp.message = (f"{name}: done" if resp.success else
                         f"{name}: failed" + (f" ({arm.reason})" if arm.reason else ""))
         self.get_logger().info(f"{side} {resp.message}")
+        self._publish_running()
         return resp
 
     def _publish_truth(self, sec: int, nsec: int, r: Readings) -> None:
@@ -395,6 +447,20 @@ class FakeHardwareNode(Node):
         if self.mode == "realtime" and self._pacer.stats.steps:
             self.get_logger().info(f"realtime loop: {self.period_summary.line()}")
         super().destroy_node()
+
+
+def start_posture(scene: Scene, motion: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Box pose (4, 4) and both arms' joint angles (6,) at the start of the shipped ``motion``, at rest: the IK
+    branch nearest each home posture, as the planner starts its joint paths (so a plan of that motion starts
+    there too)."""
+    path = motion_path(motion)
+    rest = ObjectMotion.at_rest(path.r(0.0), path.theta(0.0))
+    box = np.eye(4)
+    box[:3, :3] = rest.R[0]
+    box[:3, 3] = rest.r[0]
+    q = [Arm.from_setup(scene.robot(s)).ik_nearest(palm_motion(scene, s, rest).T[0], scene.robot(s).home_q)
+         for s in SIDES]
+    return box, q[0], q[1]
 
 
 def main(args: Sequence[str] | None = None) -> int:

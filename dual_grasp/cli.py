@@ -1,8 +1,9 @@
 """``dual-grasp``: the command-line entry point (plan | simulate | …).
 
-Exit codes: 0 done (and, for ``simulate``, ``analyze`` and ``demo``, the box was held); 2 a user error,
-as one line on stderr; 3 the box was not held (the verdict line says why); 130 interrupted. The
-planner's progress goes to stdout as it happens.
+Exit codes: 0 done (and, for ``simulate``, ``analyze`` and ``demo``, the box was held; for ``preflight``,
+every row passed); 1 a ``preflight`` row failed (a line per row says what to fix); 2 a user error, as
+one line on stderr; 3 the box was not held (the verdict line says why); 130 interrupted. The planner's
+and preflight's progress goes to stdout as it happens.
 """
 
 from __future__ import annotations
@@ -157,6 +158,21 @@ def _recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def _preflight(args: argparse.Namespace) -> int:
+    from dual_grasp.app.preflight import EXIT_FAILED, PreflightOptions, preflight
+
+    opts = PreflightOptions(timeout=args.timeout, window=args.window, min_rate=args.min_rate,
+                            max_stamp_age=args.max_stamp_age, frame_id=args.frame_id, controllers=args.controllers)
+    _, tables, fixes = preflight(opts, progress=lambda msg: print(msg, flush=True))
+    print(tables)
+    if not fixes:
+        print("preflight: PASS, both arms are ready")
+        return 0
+    print(f"preflight: FAIL, {len(fixes)} row{'s' if len(fixes) > 1 else ''} to fix:")
+    print("\n".join(fixes))
+    return EXIT_FAILED
+
+
 def _demo(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.verdict import judge
     from dual_grasp.app.demo import run_demo
@@ -235,6 +251,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=FsPath, help="also write the plan as plan.json here")
     p.add_argument("--timeout", type=float, default=300.0, help="s to wait for the planner and its answer")
     p.set_defaults(func=_request)
+    p = sub.add_parser("preflight", help="check both arms' drivers on the live ROS graph before a grasp (topics at "
+                                          "rate, joint names, wrench frame, F/T at rest, program, services)")
+    p.add_argument("--timeout", type=float, default=5.0, help="s to wait for the drivers and their answers (default 5)")
+    p.add_argument("--window", type=float, default=1.0, help="s of measurement after zeroing (default 1)")
+    p.add_argument("--min-rate", type=float, default=490.0, help="Hz, least joint-state and wrench rate (default 490)")
+    p.add_argument("--max-stamp-age", type=float, default=0.05,
+                   help="s, largest age of the newest stamp and of the median latency (default 0.05)")
+    p.add_argument("--frame-id", default="{side}_tool0_controller",
+                   help="expected wrench frame_id, {side} = left|right (default {side}_tool0_controller, UR driver "
+                        ">= 3.8.0; the fake hardware's ideal profile: {side}_palm)")
+    p.add_argument("--controllers", action="store_true",
+                   help="the admittance controllers must be running too (default: their rows are information)")
+    p.set_defaults(func=_preflight)
     p = sub.add_parser("recover", help="finalise the MCAP of a killed recorder (up to its last complete chunk)")
     p.add_argument("bag", type=FsPath, help="truncated run.mcap")
     p.add_argument("--out", type=FsPath, required=True, help="finalised copy to write")

@@ -25,10 +25,9 @@ from dual_grasp.model.scene import SIDES
 from dual_grasp.nodes.convert import joint_names
 
 BIN = Path(sys.executable).parent
-# a loaded machine: the fake's realtime stamps fall behind the system clock by the lateness of its late steps (seen:
-# 1.6-2 s when the start-up of other processes starved it), which the stamp-age rows rightly report; the default
+# a loaded machine: the fake at normal priority gave 442-497 Hz here (and 494-500 Hz at SCHED_FIFO 50); the default
 # limits, and a stall or a clock offset in the stamp-age rows, are judged on made-up measurements below
-LOOSE = ["--min-rate", "100", "--max-stamp-age", "30"]
+LOOSE = ["--min-rate", "100", "--max-stamp-age", "0.5"]
 ALL_ROWS = {"joint_states rate", "joint_states stamp age", "joint names", "wrench rate", "wrench stamp age",
             "wrench frame_id", "F/T at rest", "program running", "speed scaling", "services"}
 

@@ -27,7 +27,10 @@ counted from the system time of its first reading, so the other nodes run with
 time rather than reading the system time keeps the stamps true to the physics when a step comes late
 (the plan reference of controllers stepping on these stamps then waits for the arms, instead of
 running ahead of them by the lateness: 6-11 mm of slip across processes when stamped with the system
-time); they fall behind the system time by the accumulated lateness (``late`` in the period statistics).
+time); from the first plan on they fall behind the system time by the accumulated lateness (``late`` in
+the period statistics). Before it, at rest, stamps that fell ``RESYNC`` (10 ms) behind the system time are
+put back on it, as a driver's would be (a loaded machine's fake otherwise drifts behind by seconds, which
+``dual-grasp preflight`` rightly reports as stamps off the system clock).
 :meth:`FakeHardwareNode.spin` owns the executor's thread: it takes messages while it
 waits for each absolute 2 ms wall-clock deadline (:class:`dual_grasp.sim.pacing.Pacer`, polling the last
 ``spin_wait`` s instead of sleeping) and steps with the latest commands at the deadline, at SCHED_FIFO
@@ -92,6 +95,7 @@ MODES = ("lockstep", "realtime")
 FAULT_CLOCKS = ("plan", "startup")
 DRIVERS = ("left,right", "left", "right")
 START_TOLERANCE = 1e-6  # rad and m: a plan whose start differs from the scene's by more rebuilds it there
+RESYNC = 0.010  # s: realtime, before any plan, stamps that fell this far behind the system time are put back on it
 PERIOD = 0.002  # s, one physics step
 PAD_DECIMATION = 5  # /sim/<side>/pad_pose every 5th step (100 Hz)
 NODE_NAME = "fake_hardware_node"
@@ -265,6 +269,8 @@ class FakeHardwareNode(Node):
                     executor.spin_once(timeout_sec=0.05)
                     continue
                 self._pacer.wait(lambda timeout: executor.spin_once(timeout_sec=timeout))
+                if not self.planned and time.time() - self.sim_clock() > RESYNC:
+                    self._t0 = time.time() - self.sim.t  # at rest: nothing for a plan reference to run ahead of
                 self._step()
 
     @contextlib.contextmanager

@@ -1,5 +1,6 @@
 """fake_hardware_node on the ur10e profile, as the controllers see it through ROS: two drivers' stamps, the
-driver's state topics and services with their names and types, faults, ground truth, and one-line errors.
+driver's state topics and services with their names and types, faults, ground truth, one-line errors, and what it
+offers before a plan (the scene at a shipped motion's start, rebuilt where a plan starts elsewhere; one driver down).
 
 The model behind it (noise, bias, drift, command path, stops) is tested element by element in
 test_sim_driver.py; here each element is checked where it reaches the graph.
@@ -28,9 +29,10 @@ from std_msgs.msg import Bool, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from dual_grasp.app.closed_loop import hold_plan
+from dual_grasp.model.path import motion_path
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes.convert import plan_to_msg
-from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
+from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode, start_posture
 from dual_grasp.nodes.interfaces import (
     LATCHED_QOS,
     PLAN_QOS,
@@ -204,3 +206,61 @@ def test_the_support_keeps_the_box_when_the_controllers_never_squeeze(probe: Pro
     probe.spin_until(lambda: probe.hw.sim.t > 1.5)  # the plan's stamp is t = 1 s
     assert probe.hw.sim.supported
     assert abs(probe.hw.sim.object_pose()[2, 3] - z0) < 1e-3
+
+
+def test_before_a_plan_lockstep_stands_still_and_the_driver_answers(probe: Probe) -> None:
+    """Lockstep before any plan: the scene stands at the start of the shipped 6d1, nothing is stepped or streamed (the
+    lockstep clock starts with the plan), yet the program state is latched and the services answer."""
+    probe.spin_until(lambda: all(probe.running[s] for s in SIDES))
+    assert probe.call("left", "zero_ftsensor").success
+    assert not probe.hw.started and probe.hw.steps == 0 and not any(probe.js.values()) and probe.hw.sim.t == 0.0
+    box, q_left, q_right = start_posture(load_scene(), "6d1")
+    r = probe.hw.sim.readings()
+    assert np.allclose(r.q["left"], q_left) and np.allclose(r.q["right"], q_right)
+    assert np.allclose(probe.hw.sim.object_pose(), box, atol=1e-6)
+
+
+def test_a_plan_starting_elsewhere_moves_the_arms_there(probe: Probe) -> None:
+    """Every shipped motion starts at r = (0.6, 0, 0.40) m, θ = 0; a hold 0.1 m higher rebuilds the scene there,
+    and the clock runs on."""
+    sim = probe.hw.sim
+    plan = hold_plan(load_scene(), np.array([0.6, 0.0, 0.5]), np.zeros(3), 30.0, duration=0.2)
+    probe.pub_plan.publish(plan_to_msg(plan, Time(sec=1)))
+    probe.spin_until(lambda: probe.hw.started)
+    assert probe.hw.sim is not sim, "rebuilt at the plan's start"
+    r = probe.hw.sim.readings()
+    assert np.allclose(r.q["left"], plan.samples.q_left[0], atol=1e-4)
+    assert np.allclose(r.q["right"], plan.samples.q_right[0], atol=1e-4)
+    assert probe.hw.sim.object_pose()[2, 3] == pytest.approx(0.5, abs=1e-3)
+
+
+def test_a_plan_that_starts_where_the_scene_stands_keeps_it() -> None:
+    rclpy.init()
+    p = Probe([Parameter("motion", value="3d1")])
+    try:
+        sim = p.hw.sim
+        path = motion_path("3d1")
+        plan = hold_plan(load_scene(), np.ravel(path.r(0.0)), np.ravel(path.theta(0.0)), 30.0, duration=0.2)
+        p.pub_plan.publish(plan_to_msg(plan, Time(sec=1)))
+        p.spin_until(lambda: p.hw.started)
+        assert p.hw.sim is sim, "a plan that starts where the scene stands does not rebuild it"
+    finally:
+        p.close()
+        rclpy.try_shutdown()
+
+
+def test_one_driver_down_offers_only_the_other_arms_topics_and_services() -> None:
+    rclpy.init()
+    p = Probe([Parameter("drivers", value="left")])
+    try:
+        p.spin_until(lambda: joint_states_topic("left") in dict(p.node.get_topic_names_and_types()))
+        p.start()
+        p.spin_until(lambda: len(p.js["left"]) >= 50)
+        names = {n for n, _ in p.node.get_topic_names_and_types()}
+        services = {n for n, _ in p.node.get_service_names_and_types()}
+        assert joint_states_topic("left") in names and driver_service("left", "stop") in services
+        assert p.node.count_publishers(joint_states_topic("right")) == 0 and not p.js["right"]
+        assert driver_service("right", "stop") not in services
+    finally:
+        p.close()
+        rclpy.try_shutdown()

@@ -4,15 +4,17 @@ At start-up it builds the scene with the box on its support at the start of the 
 ``motion`` and the arms at that start (the IK branch nearest their home postures, as the planner
 takes it), so it offers the drivers' topics and services before any plan, as a real driver does from
 its start: in realtime it streams at rest from the start of :meth:`FakeHardwareNode.spin`. The first
-``/dual_grasp/plan`` whose start (the arms' q(0), the box pose) differs rebuilds the scene there ("moved
-the arms to the plan's start"; the clock runs on); the support is removed when the node's clock reaches
-the plan's stamp (s = 0, i.e. after the controllers' pre-squeeze) once both palms squeeze the box. In
-lockstep nothing is stepped before the first plan (the lockstep clock only advances as the controllers
-answer, and the plan's stamp is on that clock: sim time 0 is the plan's arrival, as before); the
-services answer and ``robot_program_running`` is latched meanwhile. Every 2 ms step it publishes
-``/clock``, ``/<side>/joint_states``, ``/<side>/force_torque_sensor_broadcaster/wrench`` (UR-driver
-convention, frame ``<side>_palm``), ``/sim/object_pose`` and ``/sim/<side>/contact_wrench``
-(palm on object, F_0, about the contact point), and takes
+``/dual_grasp/plan`` rebuilds the scene at its start (the arms' q(0), the box pose) if the scene stands
+elsewhere ("moved the arms to the plan's start"; the clock runs on): a plan of another path, or arms
+that crept while streaming at rest (the simulated velocity servo holds no position: about 0.8 mm/s).
+The support is removed when the node's clock reaches the plan's stamp (s = 0, i.e. after the
+controllers' pre-squeeze) once both palms squeeze the box. In lockstep nothing is stepped before the
+first plan (the lockstep clock only advances as the controllers answer, and the plan's stamp is on
+that clock: sim time 0 is the plan's arrival, as before); the services answer and
+``robot_program_running`` is latched meanwhile. Every 2 ms step it publishes ``/clock``,
+``/<side>/joint_states``, ``/<side>/force_torque_sensor_broadcaster/wrench`` (UR-driver convention,
+frame ``<side>_tool0_controller``; ``<side>_palm`` on ``ideal``), ``/sim/object_pose`` and
+``/sim/<side>/contact_wrench`` (palm on object, F_0, about the contact point), and takes
 ``/<side>/forward_velocity_controller/commands``.
 
 The 500 Hz topics are published as serialized bytes and the commands subscribed raw, through the
@@ -94,7 +96,7 @@ from dual_grasp.sim.simulator import Readings, Simulator
 MODES = ("lockstep", "realtime")
 FAULT_CLOCKS = ("plan", "startup")
 DRIVERS = ("left,right", "left", "right")
-START_TOLERANCE = 1e-6  # rad and m: a plan whose start differs from the scene's by more rebuilds it there
+START_TOLERANCE = 1e-6  # rad and m: a plan whose start differs from where the scene stands by more rebuilds it there
 RESYNC = 0.010  # s: realtime, before any plan, stamps that fell this far behind the system time are put back on it
 PERIOD = 0.002  # s, one physics step
 PAD_DECIMATION = 5  # /sim/<side>/pad_pose every 5th step (100 Hz)
@@ -144,7 +146,6 @@ class FakeHardwareNode(Node):
         self.motion = str(v["motion"])
         box, q_left, q_right = start_posture(self.scene, self.motion)
         self.sim = Simulator(self.scene, UR10E_DH, box, q_left, q_right)
-        self._start = (box, q_left, q_right)  # what the scene was built at
         driven = str(v["drivers"]).split(",")
         self.arms: dict[str, DriverArm] = {}  # the arms whose driver runs
         for s in driven:
@@ -233,14 +234,16 @@ class FakeHardwareNode(Node):
         box = np.eye(4)
         box[:3, :3] = rot_xyz(smp.theta[0])
         box[:3, 3] = smp.r[0]
-        start = (box, smp.q_left[0], smp.q_right[0])
-        if max(float(np.max(np.abs(a - b))) for a, b in zip(start, self._start, strict=True)) > START_TOLERANCE:
+        # where the scene stands: the arms at rest creep (about 0.8 mm/s of palm under zero velocity commands: a
+        # velocity servo without the robot's position hold), so a realtime stream before the plan leaves them off it
+        now = self.sim.readings()
+        off = max(float(np.max(np.abs(now.q["left"] - smp.q_left[0]))),
+                  float(np.max(np.abs(now.q["right"] - smp.q_right[0]))))
+        if max(off, float(np.max(np.abs(now.object_pose - box)))) > START_TOLERANCE:
             t = self.sim.t
-            self.sim = Simulator(self.scene, UR10E_DH, *start)
+            self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
             self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)
-            self._start = start
-            self.get_logger().info(f"moved the arms to the plan's start ({plan.motion!r} does not start where "
-                                   f"{self.motion!r} does)")
+            self.get_logger().info(f"moved the arms to the plan's start (up to {off * 1e3:.1f} mrad away)")
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.get_logger().info(f"plan {plan.motion!r}: the support lets go from t = {self.t_release:.3f} s once "
                                "both palms squeeze the box")

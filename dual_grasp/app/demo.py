@@ -91,8 +91,10 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
                          "start_delay": start_delay, "use_sim_time": lockstep},
         # in one process the controllers and the recorder share the stepping thread: no RT priority or
         # polling there (they would starve it); in a process of its own the node's defaults apply
+        # nothing streamed before the plan: the 500 Hz loops at SCHED_FIFO would starve the planner and the recorder
         "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene,
                                "fidelity": opts.fidelity, "seed": int(opts.seed), "fault": ",".join(opts.faults),
+                               "stream_at_rest": False,
                                **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
         # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
         # silence watchdog is for separate processes: the lockstep simulator waits for them, and in one

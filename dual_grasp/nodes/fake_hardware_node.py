@@ -43,7 +43,9 @@ this VM). One thread, so a step never waits for the GIL held by a preempted exec
 period statistics are logged when the node is destroyed (:attr:`FakeHardwareNode.period_summary`).
 Run it in a process of its own (the demo's ``--processes``): controllers sharing its thread delay its
 steps.
-Parameters: ``mode``, ``scene_file`` ('' = shipped), ``motion`` (the start-up posture), ``drivers`` (the
+Parameters: ``mode``, ``scene_file`` ('' = shipped), ``motion`` (the start-up posture), ``stream_at_rest``
+(realtime: false = nothing before the first plan, as in lockstep; the demo's, whose planner and recorder
+share the cores with the 500 Hz loops), ``drivers`` (the
 arms whose driver runs: a cell with one driver down offers only the other's topics and services; the
 other arm stands still), ``realtime_priority`` (1-99, 0 = normal scheduling; default 50), ``spin_wait``
 (s, default 0.0002), ``cpu_dma_latency`` (µs, default 0; −1 = leave the system's setting), the fidelity
@@ -107,6 +109,8 @@ PARAMS = (
     NodeParam("scene_file", "", "scene YAML file; '' = the shipped config/scene.yaml"),
     NodeParam("motion", "6d1", "shipped motion (config/paths) at whose start the arms and the box stand from "
               "start-up, until a plan starting elsewhere arrives"),
+    NodeParam("stream_at_rest", True, "realtime: stream from the start, like a driver; false: nothing before the "
+              "first plan, as in lockstep (a demo whose planner shares the cores)"),
     NodeParam("drivers", "left,right", "the arms whose UR driver runs (topics, services); the other stands still",
               choices=DRIVERS),
     NodeParam("realtime_priority", 50, "realtime: SCHED_FIFO priority of the stepping thread, 0 = normal scheduling",
@@ -144,6 +148,7 @@ class FakeHardwareNode(Node):
         self.faults = FaultSchedule.from_specs(specs)
         self.fault_clock = str(v["fault_clock"])
         self.motion = str(v["motion"])
+        self.stream_at_rest = bool(v["stream_at_rest"])
         box, q_left, q_right = start_posture(self.scene, self.motion)
         self.sim = Simulator(self.scene, UR10E_DH, box, q_left, q_right)
         driven = str(v["drivers"]).split(",")
@@ -200,9 +205,10 @@ class FakeHardwareNode(Node):
         self.on_step: Callable[[Simulator], None] | None = None  # called after every step (e.g. video frames)
         self._pause_at: tuple[float, Future] | None = None
         faults = ", faults " + ", ".join(f.spec for f in self.faults.faults) if self.faults.faults else ""
+        streams = self.mode == "realtime" and self.stream_at_rest
         self.get_logger().info(f"scene built at the start of {self.motion!r} ({self.profile.name} fidelity, seed "
                                f"{self.profile.seed}{faults}; drivers: {', '.join(driven)}); "
-                               + ("streaming at rest" if self.mode == "realtime" else "waiting for a plan"))
+                               + ("streaming at rest" if streams else "waiting for a plan"))
 
     def sim_clock(self) -> float:
         """s, this node's clock: the sim time; in realtime counted from the system time of the first
@@ -254,21 +260,22 @@ class FakeHardwareNode(Node):
         """Run ``executor`` (which has this node) until ``until()`` is true (default: the context ends);
         ``run_node``'s loop.
 
-        Lockstep: the executor alone (steps happen in the command callbacks). Realtime: the first call
-        publishes the first reading (the clock starts there); messages are taken while waiting for each
-        deadline and the step runs at it, in this thread, raised to SCHED_FIFO ``realtime_priority`` and
-        with the CPU latency request held for the duration (a warning if the OS refuses either).
+        Lockstep: the executor alone (steps happen in the command callbacks). Realtime: the first reading
+        (the clock starts there) comes at once, or with ``stream_at_rest`` false once a plan is in; messages
+        are taken while waiting for each deadline and the step runs at it, in this thread, raised to
+        SCHED_FIFO ``realtime_priority`` and with the CPU latency request held for the duration (a warning if
+        the OS refuses either).
         """
         done = until or (lambda: not self.context.ok())
         if self.mode == "lockstep":
             while not done():
                 executor.spin_once(timeout_sec=0.1)
             return
-        if not self.started:
-            self._first_reading()
         with self._realtime_priority(), self._cpu_latency():
             while not done():
-                if self.paused:
+                if not self.started and (self.planned or self.stream_at_rest):
+                    self._first_reading()
+                if self.paused or not self.started:
                     executor.spin_once(timeout_sec=0.05)
                     continue
                 self._pacer.wait(lambda timeout: executor.spin_once(timeout_sec=timeout))

@@ -124,6 +124,28 @@ class ArmMeasurement:
     controller: Stream = field(default_factory=lambda: Stream(0))
 
 
+@dataclass
+class _Heard:
+    """What one arm's subscriptions have received so far (filled by :func:`measure`'s callbacks)."""
+
+    seen: set[str] = field(default_factory=set)  # streams with at least one message: joint_states, wrench, controller
+    joint_states: list[tuple[float, float]] = field(default_factory=list)  # (arrival, stamp) s, in the window
+    wrench: list[tuple[float, float]] = field(default_factory=list)
+    wrenches: list[tuple[float, ...]] = field(default_factory=list)
+    state: list[tuple[float, float]] = field(default_factory=list)
+    names: tuple[str, ...] = ()
+    frames: list[str] = field(default_factory=list)
+    wrench_count: int = 0
+    running: bool | None = None
+    scaling: float | None = None
+
+    def absent(self, clients: dict[str, object]) -> list[str]:
+        """What of the arm's driver has not appeared (progress line)."""
+        out = [k for k in ("joint_states", "wrench", "controller") if k not in self.seen]
+        out += [k for k, v in (("robot_program_running", self.running), ("speed_scaling", self.scaling)) if v is None]
+        return out + [n for n, c in clients.items() if not c.service_is_ready()]
+
+
 @dataclass(frozen=True)
 class Row:
     """One judged check: its name, the measured value, the limit, PASS | FAIL | INFO, and what to do on FAIL."""
@@ -296,46 +318,45 @@ def measure(opts: PreflightOptions, progress: Callable[[str], None] = print) -> 
         ex.add_node(node)
         streams = QoSProfile(depth=QUEUE, reliability=ReliabilityPolicy.BEST_EFFORT)
         listening = [False]
-        got: dict[str, dict] = {s: {"js": [], "w": [], "wv": [], "frames": [], "names": (), "state": [],
-                                    "running": None, "scaling": None, "seen": set(), "count": 0} for s in SIDES}
+        heard = {s: _Heard() for s in SIDES}
 
         def on_js(side: str, data: bytes) -> None:
-            g = got[side]
-            g["seen"].add("joint_states")
+            h = heard[side]
+            h.seen.add("joint_states")
             try:
                 t_ns, names, _ = cdr.decode_joint_state(data)
             except (ValueError, IndexError, struct.error, UnicodeDecodeError):
                 return
-            g["names"] = names
+            h.names = names
             if listening[0]:
-                g["js"].append((time.time(), t_ns * 1e-9))
+                h.joint_states.append((time.time(), t_ns * 1e-9))
 
         def on_wrench(side: str, data: bytes) -> None:
-            g = got[side]
-            g["seen"].add("wrench")
+            h = heard[side]
+            h.seen.add("wrench")
             try:
                 t_ns, w = cdr.decode_wrench_stamped(data)
             except (ValueError, struct.error):
                 return
-            g["count"] += 1
-            if g["count"] % 50 == 1:  # the frame_id of the first wrench and of every 50th after it (10 Hz)
+            h.wrench_count += 1
+            if h.wrench_count % 50 == 1:  # the frame_id of the first wrench and of every 50th after it (10 Hz)
                 frame = deserialize_message(data, WrenchStamped).header.frame_id
-                if frame not in g["frames"]:
-                    g["frames"].append(frame)
+                if frame not in h.frames:
+                    h.frames.append(frame)
             if listening[0]:
-                g["w"].append((time.time(), t_ns * 1e-9))
-                g["wv"].append(w)
+                h.wrench.append((time.time(), t_ns * 1e-9))
+                h.wrenches.append(w)
 
         def on_running(side: str, msg: Bool) -> None:
-            got[side]["running"] = bool(msg.data)
+            heard[side].running = bool(msg.data)
 
         def on_scaling(side: str, msg: Float64) -> None:
-            got[side]["scaling"] = float(msg.data)
+            heard[side].scaling = float(msg.data)
 
         def on_state(side: str, msg: AdmittanceState) -> None:
-            got[side]["seen"].add("controller")
+            heard[side].seen.add("controller")
             if listening[0]:
-                got[side]["state"].append((time.time(), msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec))
+                heard[side].state.append((time.time(), msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec))
 
         clients: dict[str, dict[str, object]] = {}
         for s in SIDES:
@@ -350,10 +371,10 @@ def measure(opts: PreflightOptions, progress: Callable[[str], None] = print) -> 
             clients[s] = {n: node.create_client(Trigger, topics.driver_service(s, n)) for n in SERVICES}
 
         def ready(s: str) -> bool:
-            g = got[s]
+            h = heard[s]
             streams = {"joint_states", "wrench", "controller"} if opts.controllers else {"joint_states", "wrench"}
-            return (g["seen"] >= streams and g["running"] is not None
-                    and g["scaling"] is not None and all(c.service_is_ready() for c in clients[s].values()))
+            return (h.seen >= streams and h.running is not None and h.scaling is not None
+                    and all(c.service_is_ready() for c in clients[s].values()))
 
         def spin_until(done: Callable[[], bool], deadline: float) -> None:
             while not done() and time.monotonic() < deadline:
@@ -363,7 +384,7 @@ def measure(opts: PreflightOptions, progress: Callable[[str], None] = print) -> 
         deadline = time.monotonic() + opts.timeout
         spin_until(lambda: all(ready(s) for s in SIDES), deadline)
         for s in SIDES:
-            progress(f"  {s}: " + ("found" if ready(s) else "incomplete: " + ", ".join(_absent(got[s], clients[s]))))
+            progress(f"  {s}: " + ("found" if ready(s) else "incomplete: " + ", ".join(heard[s].absent(clients[s]))))
         zero: dict[str, tuple[bool, str] | None] = {}
         calls = {s: clients[s]["zero_ftsensor"].call_async(Trigger.Request()) for s in SIDES
                  if clients[s]["zero_ftsensor"].service_is_ready()}
@@ -384,26 +405,19 @@ def measure(opts: PreflightOptions, progress: Callable[[str], None] = print) -> 
         listening[0] = False
         out = []
         for s in SIDES:
-            g = got[s]
-            js, w, st = (np.array(g[k]).reshape(-1, 2) for k in ("js", "w", "state"))
+            h = heard[s]
+            js, w, st = (np.array(x).reshape(-1, 2) for x in (h.joint_states, h.wrench, h.state))
             out.append(ArmMeasurement(
                 side=s, window=(t0, t1),
                 joint_states=Stream(node.count_publishers(topics.joint_states_topic(s)), js[:, 0], js[:, 1]),
                 wrench=Stream(node.count_publishers(topics.wrench_topic(s)), w[:, 0], w[:, 1]),
-                joint_names=tuple(g["names"]), wrenches=np.array(g["wv"]).reshape(-1, 6),
-                frame_ids=tuple(g["frames"]), zero=zero[s], program_running=g["running"],
-                speed_scaling=g["scaling"], services={n: c.service_is_ready() for n, c in clients[s].items()},
+                joint_names=h.names, wrenches=np.array(h.wrenches).reshape(-1, 6),
+                frame_ids=tuple(h.frames), zero=zero[s], program_running=h.running,
+                speed_scaling=h.scaling, services={n: c.service_is_ready() for n, c in clients[s].items()},
                 controller=Stream(node.count_publishers(topics.state_topic(s)), st[:, 0], st[:, 1])))
         return out
     finally:
         rclpy.try_shutdown()
-
-
-def _absent(g: dict, clients: dict[str, object]) -> list[str]:
-    """What of one arm's driver has not appeared (progress line)."""
-    out = [k for k in ("joint_states", "wrench", "controller") if k not in g["seen"]]
-    out += [k for k, v in (("robot_program_running", g["running"]), ("speed_scaling", g["scaling"])) if v is None]
-    return out + [n for n, c in clients.items() if not c.service_is_ready()]
 
 
 def preflight(opts: PreflightOptions, progress: Callable[[str], None] = print) -> tuple[list[Row], str, list[str]]:

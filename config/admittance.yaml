@@ -21,3 +21,12 @@ slip_ratio: 1.0                   # 1, measured |f_T| / (mu |f_N|) above which a
 detect_time: 0.05                 # s, slip (ratio above slip_ratio) or crushing lasting this long triggers a stop
 crush_margin: 5.0                 # N, measured internal force above the plan's fp_max + this is crushing:
                                   #   stop the path and ease the squeeze to the static holding minimum
+ft_cutoff: 40.0                   # Hz, first-order low-pass on both F/T readings (noise 1 N -> ~0.35 N);
+                                  #   its 4 ms delay adds to the driver's 4 ms latency + 10 ms lag (docs/control.md)
+halt_time: 0.3                    # s, fail-safe stop (partner or robot fault): the plan clock ramps linearly to
+                                  #   rest in this, as a UR protective stop brakes (stop_time of the fake hardware)
+partner_timeout: 0.05             # s, the other controller's AdmittanceState (100 Hz) silent this long is a fault
+tare_tolerance: 1.0               # N, F/T force at rest after zero_ftsensor farther than this from the expected
+                                  #   palm load (0: zeroed at rest) -> tared in software from the rest mean
+rest_limit: 12.0                  # N, ... farther than this -> the pre-squeeze is refused (payload, TCP, sensor)
+sign_force: 2.0                   # N, pre-squeeze: a palm measuring its normal force below -this is a sign fault

@@ -137,11 +137,12 @@ def test_joint_speed_limits_hold_on_every_command(scene, gains, plan):
 
 
 @pytest.mark.parametrize("fault", ["stale_wrench", "stale_q", "nan_wrench", "nan_q"])
-def test_faults_abort_with_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
+def test_faults_abort_braking_to_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
     c = _ctrl("left", scene, gains, plan, t_start=0.0)
     q = _q0(plan, "left")
     cmd = c.step(0.0, q, ZERO, ZERO, DT, stamps=(0.0, 0.0, 0.0))
     assert cmd.state == State.EXECUTING
+    last = cmd.qd
     t = 0.010
     stamps, wl, qq = (t, t, t), ZERO, q
     if fault == "stale_wrench":
@@ -154,9 +155,14 @@ def test_faults_abort_with_zero_velocity_until_a_new_plan(scene, gains, plan, fa
         qq = q.copy()
         qq[2] = np.nan
     cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
-    assert cmd.state == State.ABORTED and not np.any(cmd.qd) and cmd.reason
-    cmd = c.step(t + DT, q, ZERO, ZERO, DT, stamps=(t + DT,) * 3)
-    assert cmd.state == State.ABORTED, "a fault latches"
+    assert cmd.state == State.ABORTED and cmd.reason
+    np.testing.assert_allclose(cmd.qd, last, err_msg="the last command, then a linear ramp to rest")
+    half = c.step(t + gains.halt_time / 2, q, ZERO, ZERO, DT, stamps=(t + gains.halt_time / 2,) * 3)
+    assert half.state == State.ABORTED, "a fault latches"
+    np.testing.assert_allclose(half.qd, 0.5 * last, atol=1e-12)
+    t += gains.halt_time
+    cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t,) * 3)
+    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest after halt_time"
     c.load_plan(plan, t + 2 * DT)
     cmd = c.step(t + 2 * DT, q, ZERO, ZERO, DT, stamps=(t + 2 * DT,) * 3)
     assert cmd.state == State.EXECUTING, "a new plan re-arms"

@@ -29,6 +29,12 @@ KEYS = {
     "slip_ratio": 0.0,
     "detect_time": -0.05,
     "crush_margin": 0.0,
+    "ft_cutoff": 0.0,
+    "halt_time": -0.3,
+    "partner_timeout": 0.0,
+    "tare_tolerance": 0.0,
+    "rest_limit": -1.0,
+    "sign_force": 0.0,
 }
 VECTORS = {k for k, v in KEYS.items() if isinstance(v, list)}
 

@@ -5,6 +5,7 @@ closed loop with the MuJoCo simulator for slip."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -63,11 +64,12 @@ class Driver:
 
 # ------------------------------------------------------------------------------------ row 5
 @pytest.mark.parametrize("fault", ["stale joint state", "stale wrench", "NaN wrench", "NaN joint state"])
-def test_row5_fault_gives_zero_velocity_aborted_and_rearms_only_on_a_new_plan(scene, plan, fault):
+def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_plan(scene, plan, fault):
     d = Driver(scene, plan)
     for _ in range(100):
         cmd = d.step(30.0)
     assert cmd.state == State.EXECUTING
+    last = cmd.qd
     t = d.t + DT
     q, w, stamps = d.q(), _wrench(30.0), (t, t, t)
     if fault == "stale joint state":
@@ -80,16 +82,19 @@ def test_row5_fault_gives_zero_velocity_aborted_and_rearms_only_on_a_new_plan(sc
         q = q.copy()
         q[0] = np.nan
     cmd = d.ctrl.step(t, q, w, _wrench(30.0), DT, stamps=stamps)
-    assert cmd.state == State.ABORTED and not np.any(cmd.qd) and cmd.reason
+    # moving: the last command ramps linearly to rest within halt_time (a protective stop's braking)
+    assert cmd.state == State.ABORTED and np.allclose(cmd.qd, last) and cmd.reason
     assert ("ms old (limit 20 ms)" if fault.startswith("stale") else "NaN or inf") in cmd.reason
     # 19 ms old is still fresh: the bound is 20 ms
     ok = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)
     assert ok.step(0.1, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(0.081, 0.1, 0.1)).state == State.EXECUTING
+    halt = d.ctrl.gains.halt_time
     for k in range(5):
-        cmd = d.ctrl.step(t + (k + 1) * DT, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(t + (k + 1) * DT,) * 3)
-        assert cmd.state == State.ABORTED and not np.any(cmd.qd), "latched until a new plan"
-    d.ctrl.load_plan(plan, t + 0.5)
-    assert d.ctrl.step(t + 0.1, d.q(), _wrench(30.0), _wrench(30.0), DT).state == State.PRESQUEEZE
+        tk = t + halt + (k + 1) * DT
+        cmd = d.ctrl.step(tk, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(tk,) * 3)
+        assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest, latched until a new plan"
+    d.ctrl.load_plan(plan, t + halt + 0.5)
+    assert d.ctrl.step(t + halt + 0.1, d.q(), _wrench(30.0), _wrench(30.0), DT).state == State.PRESQUEEZE
 
 
 # ------------------------------------------------------------------------------------ row 6
@@ -130,7 +135,9 @@ def test_row6_slip_for_50_ms_stops_the_path_within_the_jerk_limit_keeping_the_sq
         history.append((d.t, cmd.state, cmd.diagnostics.s, cmd.diagnostics.f_p_desired, cmd.diagnostics.slip_detected))
         if cmd.state == State.HOLDING:
             break
-    assert t_stop is not None and t_stop - 0.4 == pytest.approx(0.05, abs=1.5 * DT)
+    # detect_time after the low-passed ratio crosses 1: a first-order filter reaches 1/1.2 of a step in τ·ln 6
+    crossing = math.log(6.0) / (2 * math.pi * d.gains.ft_cutoff)
+    assert t_stop is not None and t_stop - 0.4 == pytest.approx(0.05 + crossing, abs=1.5 * DT)
     assert cmd.state == State.HOLDING and d.ctrl.reason.startswith("stopped at s = ")
     assert "slip: friction ratio 1.20 > 1 for 50 ms" in d.ctrl.reason
     stopping = [h for h in history if h[1] == State.STOPPING]
@@ -183,7 +190,9 @@ def test_row7_crushing_stops_and_eases_the_squeeze_to_the_safe_level(scene, plan
         cmd = d.step(crush)
         states.append(cmd.state)
         f_pd.append(cmd.diagnostics.f_p_desired)
-    assert states[1] == State.STOPPING and states[-1] == State.HOLDING
+    # 50 ms after the low-passed estimate crossed fp_max + 5 N (5/7 of the step: τ·ln 3.5 later)
+    delay = math.log(3.5) / (2 * math.pi * d.gains.ft_cutoff)
+    assert states.index(State.STOPPING) == pytest.approx(1 + delay / DT, abs=1.5) and states[-1] == State.HOLDING
     assert "crush: f_p 65.0 N > fp_max 50 + 5 N for 50 ms" in d.ctrl.reason
     theta_end = [np.interp(d.s, plan.samples.s, plan.samples.theta[:, j]) for j in range(3)]
     safe = static_fp_min(scene, plan.params.friction_model, theta_end)

@@ -2,17 +2,23 @@
 
 Per step (docs/control.md):
 
-1. the supervisor (:mod:`~dual_grasp.control.supervisor`) advances the phase, checks the inputs and
-   gives the setpoint: desired palm pose/twist of this robot and the desired internal wrench
+1. the supervisor (:mod:`~dual_grasp.control.supervisor`) advances the phase, checks the inputs, the
+   robots and the other controller (:class:`~dual_grasp.control.supervisor.Peers`) and gives the
+   setpoint: desired palm pose/twist of this robot and the desired internal wrench
    h_pd = [f_p·n; 0] (pre-squeeze: ramped f_p(0) at the start pose);
-2. the F/T readings of both palms become the internal wrench h_p = V†·h_{l,r} (eq 9,
-   :mod:`~dual_grasp.control.wrench`);
+2. the F/T readings of both palms, low-passed (:mod:`~dual_grasp.control.filter`) and tared, become
+   the internal wrench h_p = V†·h_{l,r} (eq 9, :mod:`~dual_grasp.control.wrench`); before the pre-squeeze
+   the readings at rest are checked against the expected palm load and tared, during it the measured
+   normal forces must not go the other way (sign);
 3. Δh_p = h_pd − h_p, signed for this robot (the right palm carries −f_p, −t_p, eq 10), rotated
    into the desired palm frame, drives the admittance law (eqs 31-32, :mod:`~dual_grasp.control.law`);
 4. commanded twist plus pose feedback, q̇_c = J(q)⁻¹ξ (eq 34) scaled down uniformly to the hardware
    joint-speed limits;
 5. the measured friction ratio and internal force go back to the supervisor, which stops the path on
    slip and eases the squeeze on crushing.
+
+A fault while the plan moves the arm does not freeze it: the last command ramps linearly to zero within
+``halt_time`` (the partner halts along the plan in the same time), so the box is not wrenched.
 """
 
 from __future__ import annotations
@@ -22,16 +28,30 @@ from typing import Protocol
 
 import numpy as np
 
+from dual_grasp.control.filter import LowPass, RestWindow
 from dual_grasp.control.gains import AdmittanceGains
 from dual_grasp.control.law import AdmittanceLaw, joint_velocities
 from dual_grasp.control.reference import PlanReference
-from dual_grasp.control.supervisor import State, Supervisor, input_fault
+from dual_grasp.control.supervisor import (
+    MOVING,
+    LastingCondition,
+    Peers,
+    State,
+    Supervisor,
+    frame_fault,
+    input_fault,
+    peer_fault,
+    rest_fault,
+)
 from dual_grasp.control.wrench import estimate_wrench
-from dual_grasp.model.friction import cone_ratio, sliding_weights
+from dual_grasp.model.friction import cone_ratio, friction_model, sliding_weights, torsional_mu
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, Scene
 
-__all__ = ["AdmittanceController", "ArmKinematics", "Command", "Diagnostics", "State"]
+__all__ = ["AdmittanceController", "ArmKinematics", "Command", "Diagnostics", "Peers", "State"]
+
+REST_WINDOW = 0.1  # s of readings at rest before the pre-squeeze that the rest check and the tare average
+SIGN_TIME = 0.01  # s a wrong-way normal force must last to be a sign fault (filtered noise stays below 1 N)
 
 
 class ArmKinematics(Protocol):
@@ -54,7 +74,7 @@ class Diagnostics:
     pose_offset_position : (3,) m, admittance position offset R_d·Δr_cd in F_0.
     pose_offset_rotation : (3,) ε_cd, vector part of the orientation offset quaternion.
     commanded_twist : (6,) [m/s, rad/s] in F_0, including pose feedback.
-    friction_ratio : max over palms of measured |f_T|/(μ|f_N|).
+    friction_ratio : max over palms of the measured friction utilisation under the plan's friction model (true μ).
     slip_detected : friction_ratio has been above the gains' slip_ratio for at least detect_time.
     """
 
@@ -74,12 +94,18 @@ class Diagnostics:
 
 @dataclass(frozen=True)
 class Command:
-    """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics."""
+    """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics.
+
+    ``stop_partner`` is True at the step that found the other controller silent: its arm keeps its last
+    command (a UR forward velocity controller holds it) and must be stopped through its driver
+    (``io_and_status_controller/hand_back_control`` or ``dashboard_client/stop``).
+    """
 
     qd: np.ndarray
     state: State
     reason: str
     diagnostics: Diagnostics | None
+    stop_partner: bool = False
 
 
 class AdmittanceController:
@@ -113,6 +139,14 @@ class AdmittanceController:
         self._qd_max = np.asarray(scene.qd_hw_max, dtype=float)
         self._sliding = sliding_weights(scene.mu)
         self._t_prev: float | None = None
+        self._filters = {s: LowPass(gains.ft_cutoff) for s in SIDES}
+        self._rest = {s: RestWindow(REST_WINDOW) for s in SIDES}
+        self.offset = {s: np.zeros(6) for s in SIDES}
+        self._sign = {s: LastingCondition(SIGN_TIME) for s in SIDES}
+        self._qd_last = np.zeros(6)
+        self._brake: tuple[float, np.ndarray] | None = None  # (start time, command then) of a braking abort
+        self._partner_stopped = False
+        self.notes: list[str] = []  # warnings for the caller to log (software tare), oldest first
         if plan is not None:
             self.load_plan(plan, t_start)
 
@@ -144,8 +178,19 @@ class AdmittanceController:
         Precomputes both palm trajectories (the expensive part) so that steps only interpolate.
         """
         self.supervisor.load(plan, t_start)
+        # slip is judged with the friction model the plan was made with (its cones, the true μ)
+        self._sliding = friction_model(plan.params.friction_model).cone_weights(
+            self.scene.mu, torsional_mu(self.scene.mu, self.scene.contact_radius))
         self.law.reset()
         self._t_prev = None
+        for side in SIDES:
+            self._filters[side].reset()
+            self._rest[side] = RestWindow(REST_WINDOW)
+            self.offset[side] = np.zeros(6)
+            self._sign[side] = LastingCondition(SIGN_TIME)
+        self._brake = None
+        self._qd_last = np.zeros(6)
+        self._partner_stopped = False
 
     def release(self, t: float) -> None:
         """Start opening the grasp at time t: ramp the internal force to 0, then go IDLE."""
@@ -158,13 +203,32 @@ class AdmittanceController:
         """
         self.supervisor.stop(t, reason)
 
-    def abort(self, reason: str) -> None:
-        """Latch ABORTED (zero velocity) until a new plan is loaded."""
+    def abort(self, reason: str, t: float | None = None) -> None:
+        """Latch ABORTED until a new plan is loaded.
+
+        With the time ``t`` (s) of a fault while the plan moves the arm, the last command ramps linearly to
+        zero within ``halt_time`` (:meth:`braking`); otherwise zero velocity at once.
+        """
+        moving = self.supervisor.state in MOVING
         self.supervisor.abort(reason)
+        if t is not None and moving and self._brake is None:
+            self._brake = (t, self._qd_last.copy())
+
+    def braking(self, t: float) -> bool:
+        """True while an abort's command ramp is not yet at zero at time t (s)."""
+        return self._brake is not None and t - self._brake[0] < self.gains.halt_time
+
+    def check_frame(self, side: str, frame_id: str, expected: str, t: float | None = None) -> str:
+        """Abort (see :meth:`abort`) if the ``side`` wrench's ``frame_id`` is not ``expected``; the reason, or ""."""
+        fault = frame_fault(side, frame_id, expected)
+        if fault and self.supervisor.state != State.ABORTED and self.supervisor.run is not None:
+            self.abort(fault, t)
+        return fault
 
     # ----------------------------------------------------------------- the step
     def step(self, t: float, q: np.ndarray, wrench_left: np.ndarray, wrench_right: np.ndarray,
-             dt: float | None = None, stamps: tuple[float, float, float] | None = None) -> Command:
+             dt: float | None = None, stamps: tuple[float, float, float] | None = None,
+             peers: Peers | None = None) -> Command:
         """One control step.
 
         Parameters
@@ -175,6 +239,8 @@ class AdmittanceController:
             (environment on tool, tool frame, about the palm contact centre).
         dt : s, integration step; default: time since the previous step (0.002 on the first).
         stamps : (t_q, t_wrench_left, t_wrench_right) acquisition times of the inputs; default t.
+        peers : the robots' program state and speed scaling and the other controller's state; default:
+            not supervised (both running at 100 %, the other controller fine).
 
         Returns
         -------
@@ -185,32 +251,48 @@ class AdmittanceController:
             dt = 0.002 if self._t_prev is None or sup.run is None else t - self._t_prev
         if sup.run is not None:
             self._t_prev = t
+        readings = {"left": np.asarray(wrench_left, dtype=float), "right": np.asarray(wrench_right, dtype=float)}
+        filtered = {side: self._filters[side].update(readings[side], dt) - self.offset[side] for side in SIDES}
         sup.update(t)
+        if sup.state == State.IDLE and sup.run is not None:
+            for side in SIDES:
+                self._rest[side].add(t, readings[side])
         if not sup.active:
-            return self._zero()
+            return self._zero(t)
         fault = input_fault(t, q, wrench_left, wrench_right, stamps, self.gains.stale_timeout)
         if fault:
-            sup.abort(fault)
-            return self._zero()
+            self.abort(fault, t)
+            return self._zero(t)
+        stop_partner = False
+        if peers is not None:
+            fault, silent = peer_fault(self.side, peers, self.gains.partner_timeout)
+            if fault:
+                stop_partner = silent and not self._partner_stopped
+                self._partner_stopped |= silent
+                sup.halt(t, fault)
+                if not sup.active:
+                    return self._zero(t, stop_partner)
         ref, f_pd = sup.setpoint(t)
         T_m, J = self.arm.fk_jacobian(q)
-        if not sup.check_start(T_m, ref):
-            return self._zero()
+        if not sup.check_start(T_m, ref) or not self._check_rest(filtered):
+            return self._zero(t, stop_partner)
         # the other palm's orientation is its desired one: this node does not receive the other robot's joints
         R_m = T_m[:3, :3]
         R_l, R_r = (R_m, ref.R_other) if self.side == "left" else (ref.R_other, R_m)
-        est = estimate_wrench(wrench_left, wrench_right, R_l, R_r, ref.r_BEl, ref.r_BEr)
+        est = estimate_wrench(filtered["left"], filtered["right"], R_l, R_r, ref.r_BEl, ref.r_BEr)
         f_p, t_p = est.h_p[:3], est.h_p[3:]
+        R_0l = ref.R_0l
+        x, f_n = est.contact_loads(R_0l)
+        if sup.state == State.PRESQUEEZE and not self._check_sign(t, f_n, f_pd):
+            return self._zero(t, stop_partner)
         R_d = ref.R
         self.law.integrate(R_d.T @ (self.sigma * (f_pd * ref.n - f_p)), R_d.T @ (self.sigma * -t_p), dt)
         offset, xi = self.law.commanded_twist(ref, T_m)
         qd = joint_velocities(J, xi, self._qd_max)
         if not np.all(np.isfinite(qd)):
-            sup.abort("non-finite joint-velocity command (singular Jacobian?)")
-            return self._zero()
-        R_0l = ref.R_0l
+            self.abort("non-finite joint-velocity command (singular Jacobian?)", t)
+            return self._zero(t, stop_partner)
         h_p = np.concatenate([R_0l.T @ f_p, R_0l.T @ t_p])
-        x, f_n = est.contact_loads(R_0l)
         ratio = float(np.max(cone_ratio(x, f_n, self._sliding)))
         slip = sup.watch(t, ratio, float(h_p[2]))
         diag = Diagnostics(s=ref.s, f_p_desired=f_pd, f_p_estimated=float(h_p[2]),
@@ -218,7 +300,51 @@ class AdmittanceController:
                            f_n_left=float(f_n[0]), f_n_right=float(f_n[1]), pose_offset_position=offset,
                            pose_offset_rotation=self.law.offsets.Q_cd[1:].copy(), commanded_twist=xi,
                            friction_ratio=ratio, slip_detected=slip)
-        return Command(qd, sup.state, sup.reason, diag)
+        self._qd_last = qd
+        return Command(qd, sup.state, sup.reason, diag, stop_partner)
 
-    def _zero(self) -> Command:
-        return Command(np.zeros(6), self.supervisor.state, self.supervisor.reason, None)
+    def _check_rest(self, filtered: dict[str, np.ndarray]) -> bool:
+        """At the first pre-squeeze step: each sensor's mean reading at rest against the expected palm load (0,
+        zeroed at rest in this pose). Farther than ``rest_limit``: abort naming the arm; farther than
+        ``tare_tolerance`` (zero_ftsensor missing or failed): tare from that mean, with a note. Returns False
+        if it aborted. No readings at rest (a controller stepped from the pre-squeeze on): nothing to judge."""
+        run = self.supervisor.run
+        if run is None or run.rest_checked or self.supervisor.state != State.PRESQUEEZE:
+            return True
+        run.rest_checked = True
+        g = self.gains
+        for side in SIDES:
+            mean = self._rest[side].mean()
+            if mean is None:
+                continue
+            fault = rest_fault(side, mean, g.rest_limit)
+            if fault:
+                self.abort(fault)
+                return False
+            if rest_fault(side, mean, g.tare_tolerance):
+                self.offset[side] = mean
+                filtered[side] = filtered[side] - mean
+                self.notes.append(f"{side} F/T force at rest is {np.linalg.norm(mean[:3]):.1f} N off the expected "
+                                  f"palm load (zero_ftsensor missing or failed?): tared from the mean of the last "
+                                  f"{REST_WINDOW:g} s at rest")
+        return True
+
+    def _check_sign(self, t: float, f_n: np.ndarray, f_pd: float) -> bool:
+        """Pre-squeeze: a palm whose measured normal force goes the other way (below −``sign_force`` for
+        ``SIGN_TIME`` while more than ``sign_force`` is commanded) aborts naming the arm. False if it aborted."""
+        lim = self.gains.sign_force
+        for j, side in enumerate(SIDES):
+            if self._sign[side].update(t, f_pd > lim and f_n[j] < -lim):
+                self.abort(f"{side} F/T sensor reads the normal force the wrong way ({f_n[j]:.1f} N while "
+                           f"{f_pd:.1f} N is commanded): check wrench_sign of the {side} arm and its TCP set-up")
+                return False
+        return True
+
+    def _zero(self, t: float, stop_partner: bool = False) -> Command:
+        """Zero velocity, or the braking ramp of the last command after a fault while moving."""
+        qd = np.zeros(6)
+        if self._brake is not None:
+            t0, qd0 = self._brake
+            qd = qd0 * max(0.0, 1.0 - (t - t0) / self.gains.halt_time)
+        self._qd_last = qd
+        return Command(qd, self.supervisor.state, self.supervisor.reason, None, stop_partner)

@@ -126,6 +126,18 @@ GAINS: tuple[Gain, ...] = (
          "how long slip or crushing must last before the controller reacts"),
     Gain("crush_margin", "crush_margin", "number", 5.0, "N", 0.0, True,
          "estimated internal force above the plan's fp_max by more than this is crushing"),
+    Gain("ft_cutoff", "ft_cutoff", "number", 40.0, "Hz", 0.0, True,
+         "corner of the first-order low-pass on both F/T readings (delay 1/(2 pi this) at low frequency)"),
+    Gain("halt_time", "halt_time", "number", 0.3, "s", 0.0, True,
+         "fail-safe stop: the plan clock (or the last joint command) ramps linearly to rest in this"),
+    Gain("partner_timeout", "partner_timeout", "number", 0.05, "s", 0.0, True,
+         "the other controller's state silent this long during a grasp is a fault"),
+    Gain("tare_tolerance", "tare_tolerance", "number", 1.0, "N", 0.0, True,
+         "F/T force at rest farther than this from the expected palm load is tared in software"),
+    Gain("rest_limit", "rest_limit", "number", 12.0, "N", 0.0, True,
+         "F/T force at rest farther than this from the expected palm load refuses the pre-squeeze"),
+    Gain("sign_force", "sign_force", "number", 2.0, "N", 0.0, True,
+         "pre-squeeze: a palm reading a normal force below -this while more is commanded is a sign fault"),
 )
 """Every gain of ``admittance.yaml``, in file order."""
 
@@ -157,6 +169,12 @@ class AdmittanceGains:
     slip_ratio : 1, measured |f_T|/(μ|f_N|) above which a palm counts as slipping.
     detect_time : s, how long slipping or crushing must last before the controller reacts.
     crush_margin : N, measured internal force above the plan's fp_max by more than this is crushing.
+    ft_cutoff : Hz, corner frequency of the F/T low-pass (:mod:`~dual_grasp.control.filter`).
+    halt_time : s, duration of a fail-safe stop (the UR protective stop's ``stop_time``).
+    partner_timeout : s, silence of the other controller's state that is a fault.
+    tare_tolerance, rest_limit : N, F/T force at rest off the expected load: tared above the first,
+        the start refused above the second.
+    sign_force : N, a normal force this far the wrong way during the pre-squeeze is a sign fault.
     """
 
     M_t: np.ndarray = _shipped("M_t")
@@ -174,6 +192,12 @@ class AdmittanceGains:
     slip_ratio: float = _shipped("slip_ratio")
     detect_time: float = _shipped("detect_time")
     crush_margin: float = _shipped("crush_margin")
+    ft_cutoff: float = _shipped("ft_cutoff")
+    halt_time: float = _shipped("halt_time")
+    partner_timeout: float = _shipped("partner_timeout")
+    tare_tolerance: float = _shipped("tare_tolerance")
+    rest_limit: float = _shipped("rest_limit")
+    sign_force: float = _shipped("sign_force")
 
     def __post_init__(self) -> None:
         for g in GAINS:

@@ -4,10 +4,13 @@ Phases: IDLE → PRESQUEEZE (desired pose = plan start at rest, f_pd ramps 0 →
 (the plan, τ = t − t_start) → HOLDING (s = 1 reached, or a controlled stop came to rest); STOPPING
 brings the path to rest within the jerk limit keeping the squeeze; RELEASING ramps f_pd to 0, then
 IDLE. A fault (stale > ``stale_timeout`` or NaN inputs, palm not at the plan start, a non-finite
-command) latches ABORTED until a new plan is loaded. Slip (measured friction ratio above
-``slip_ratio`` for ``detect_time``) starts a controlled stop; crushing (estimated f_p above the plan's
-fp_max + ``crush_margin`` for ``detect_time``) does the same and eases the squeeze to the least one
-that holds the box at rest (docs/robustness.md rows 5-7).
+command) latches ABORTED until a new plan is loaded. A fault of the robots or of the other controller
+(:func:`peer_fault`: a robot program not running, speed scaling below 100 %, the other controller aborted,
+halting or silent) halts: the plan clock slows linearly to rest within ``halt_time``, as a UR protective
+stop brakes, the squeeze the plan has there is kept, then ABORTED at rest (the pads stay squeezed).
+Slip (measured friction ratio above ``slip_ratio`` for ``detect_time``) starts a controlled stop;
+crushing (estimated f_p above the plan's fp_max + ``crush_margin`` for ``detect_time``) does the same
+and eases the squeeze to the least one that holds the box at rest (docs/robustness.md rows 5-7).
 """
 
 from __future__ import annotations
@@ -43,7 +46,79 @@ ACTIVE = frozenset((State.PRESQUEEZE, State.EXECUTING, State.HOLDING, State.STOP
 """States in which the controller commands the robot."""
 
 _SQUEEZING = (State.PRESQUEEZE, State.EXECUTING, State.HOLDING, State.STOPPING)
+MOVING = frozenset((State.EXECUTING, State.STOPPING))
+"""States in which the plan moves the arm: a fault there brakes within ``halt_time`` instead of freezing."""
 _INPUTS = ("joint state", "left wrench", "right wrench")
+HALT = "halt: "
+"""Prefix of the reason of a fail-safe stop in progress (STOPPING), so that the other controller halts too."""
+
+
+@dataclass(frozen=True)
+class Peers:
+    """What a controller knows at a step of both robots' drivers and of the other controller.
+
+    Attributes
+    ----------
+    program_running : (left, right) ``robot_program_running`` of each driver.
+    speed_scaling : (left, right) ``speed_scaling`` of each driver (1 = 100 %).
+    partner_state : the other controller's last state (None: none received yet).
+    partner_reason : why its state last changed.
+    partner_age : s since its last state was received (inf: never).
+    """
+
+    program_running: tuple[bool, bool] = (True, True)
+    speed_scaling: tuple[float, float] = (1.0, 1.0)
+    partner_state: State | None = None
+    partner_reason: str = ""
+    partner_age: float = 0.0
+
+
+def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bool]:
+    """Why the grasp must halt because of the robots or the other controller ("" if it need not).
+
+    Parameters
+    ----------
+    side : this controller's arm.
+    peers : what it knows of the robots and the other controller.
+    partner_timeout : s, the other controller's silence that is a fault.
+
+    Returns
+    -------
+    (reason, partner_silent): partner_silent is True when the other controller is silent (its process
+    died: its arm keeps the last command and must be stopped through its driver).
+    """
+    other = "right" if side == "left" else "left"
+    for arm, running, scale in zip(("left", "right"), peers.program_running, peers.speed_scaling, strict=True):
+        if not running:
+            return f"{arm} robot program not running (protective stop, dashboard stop or hand_back_control)", False
+        if not scale >= 1.0 - 1e-6:
+            return f"{arm} speed scaling {scale * 100:.0f} % < 100 % (set the speed slider to 100 %)", False
+    if not peers.partner_age <= partner_timeout:
+        silent = "no state received" if math.isinf(peers.partner_age) else \
+            f"silent for {peers.partner_age * 1e3:.0f} ms (limit {partner_timeout * 1e3:.0f} ms)"
+        return f"{other} controller {silent}: its arm is stopped through its driver", True
+    if peers.partner_state == State.ABORTED:
+        return f"{other} controller aborted ({peers.partner_reason})", False
+    if peers.partner_state == State.STOPPING and peers.partner_reason.startswith(HALT):
+        return f"{other} controller halting ({peers.partner_reason[len(HALT):]})", False
+    return "", False
+
+
+def frame_fault(side: str, frame_id: str, expected: str) -> str:
+    """Why a wrench with ``frame_id`` from the ``side`` arm cannot be used ("" if it is the ``expected`` one)."""
+    if frame_id == expected:
+        return ""
+    return (f"{side} wrench frame_id {frame_id!r}, expected {expected!r}: check the {side} driver version "
+            f"(>= 3.8.0 publishes <prefix>tool0_controller) and its TCP set-up, or the wrench_frame parameter")
+
+
+def rest_fault(side: str, mean: np.ndarray, limit: float) -> str:
+    """Why the ``side`` F/T reading at rest, mean (6,) [N, N m], is too far from the expected palm load (0)."""
+    dev = float(np.linalg.norm(mean[:3]))
+    if dev <= limit:
+        return ""
+    return (f"{side} F/T force at rest is {dev:.1f} N from the expected palm load (limit {limit:g} N): zero "
+            f"the {side} sensor (io_and_status_controller/zero_ftsensor) and set its payload and TCP on the robot")
 
 
 def smoothstep(x: float) -> float:
@@ -115,11 +190,13 @@ class Run:
     friction_model : the plan's friction model (for the static holding minimum).
     tau : s, plan time being executed.
     started : the start pose has been checked.
+    rest_checked : the F/T readings at rest have been checked (and tared).
     stop, t_stop, s_stop : the jerk-limited stop being followed (None: the plan's own stop), since
         t_stop, from path parameter s_stop.
     t_release, f_release : release started at t_release from f_pd = f_release (N).
     f_last : N, the last desired internal force.
     t_crush, f_safe : crushing was detected at t_crush; the squeeze eases to f_safe (N).
+    t_halt, tau_halt, halt_reason : a fail-safe stop started at t_halt from plan time tau_halt, and why.
     """
 
     ref: PlanReference
@@ -129,6 +206,7 @@ class Run:
     friction_model: str
     tau: float = 0.0
     started: bool = False
+    rest_checked: bool = False
     stop: StopProfile | None = None
     t_stop: float = math.inf
     s_stop: float = 0.0
@@ -137,6 +215,9 @@ class Run:
     f_last: float = 0.0
     t_crush: float = math.inf
     f_safe: float = 0.0
+    t_halt: float = math.inf
+    tau_halt: float = 0.0
+    halt_reason: str = ""
 
 
 class Supervisor:
@@ -207,6 +288,29 @@ class Supervisor:
         """Latch ABORTED (zero velocity) until a new plan is loaded."""
         self._set(State.ABORTED, reason)
 
+    @property
+    def halting(self) -> bool:
+        """True during a fail-safe stop (:meth:`halt`)."""
+        return self.state == State.STOPPING and self.run is not None and self.run.t_halt < math.inf
+
+    def halt(self, t: float, reason: str) -> None:
+        """Fail-safe stop at time t (s): the plan clock slows linearly to rest within ``halt_time``.
+
+        τ̇ = λ = 1 − (t − t_halt)/halt_time: every joint's planned velocity falls linearly, as a UR protective
+        stop brakes the other arm, along the plan's path and with its squeeze; then ABORTED at rest. Outside
+        EXECUTING/STOPPING nothing moves and it aborts at once. A halt in progress is not restarted.
+        """
+        run = self.run
+        if self.halting or self.state in (State.ABORTED, State.IDLE) or run is None:
+            return
+        if self.state not in MOVING:
+            self.abort(f"{reason}; stopped at s = {run.ref.at(run.tau).s:.3f}")
+            return
+        run.t_halt = t
+        run.tau_halt = run.tau
+        run.halt_reason = reason
+        self._set(State.STOPPING, HALT + reason)
+
     # ----------------------------------------------------------------- per step
     def update(self, t: float) -> None:
         """Phase transitions due by time t (s)."""
@@ -217,7 +321,7 @@ class Supervisor:
             self._set(State.PRESQUEEZE, "pre-squeeze started")
         if self.state == State.PRESQUEEZE and t >= run.t_start:
             self._set(State.EXECUTING, "plan started (s = 0)")
-        if self.state in (State.EXECUTING, State.STOPPING) and run.tau >= run.ref.t_e:
+        if self.state in MOVING and not self.halting and run.tau >= run.ref.t_e:
             self._set(State.HOLDING, "plan finished (s = 1), holding")
         if self.state == State.RELEASING and t >= run.t_release + self.gains.release_time:
             self._set(State.IDLE, "released")
@@ -231,6 +335,14 @@ class Supervisor:
         if self.state == State.PRESQUEEZE:
             smp = ref.at(0.0).at_rest()
             f_pd = smoothstep((t - run.t_presqueeze) / g.squeeze_ramp_time) * smp.f_p
+        elif self.halting:
+            u = min(t - run.t_halt, g.halt_time)
+            lam = 1.0 - u / g.halt_time
+            run.tau = min(run.tau_halt + u - 0.5 * u * u / g.halt_time, ref.t_e)
+            smp = ref.at(run.tau).time_scaled(lam, -1.0 / g.halt_time if lam > 0.0 else 0.0)
+            f_pd = smp.f_p
+            if lam <= 0.0:
+                self.abort(f"{run.halt_reason}; both arms stopped at s = {smp.s:.3f}, squeeze kept")
         elif self.state == State.STOPPING and run.stop is not None:
             ds, sd, sdd, _ = run.stop.at(t - run.t_stop)
             run.tau = ref.tau_of_s(run.s_stop + ds)

@@ -21,7 +21,7 @@ slip_ratio: 1.0                   # 1, measured |f_T| / (mu |f_N|) above which a
 detect_time: 0.05                 # s, slip (ratio above slip_ratio) or crushing lasting this long triggers a stop
 crush_margin: 5.0                 # N, measured internal force above the plan's fp_max + this is crushing:
                                   #   stop the path and ease the squeeze to the static holding minimum
-ft_cutoff: 40.0                   # Hz, first-order low-pass on both F/T readings (noise 1 N -> ~0.35 N);
+ft_cutoff: 40.0                   # Hz, first-order low-pass on both F/T readings (noise 1 N -> 0.5 N);
                                   #   its 4 ms delay adds to the driver's 4 ms latency + 10 ms lag (docs/control.md)
 halt_time: 0.3                    # s, fail-safe stop (partner or robot fault): the plan clock ramps linearly to
                                   #   rest in this, as a UR protective stop brakes (stop_time of the fake hardware)

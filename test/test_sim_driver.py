@@ -364,7 +364,7 @@ def test_protective_stop_at_full_speed_rests_within_stop_time():
 
 
 @pytest.mark.parametrize("how", ["dashboard_stop", "hand_back_control"])
-def test_program_stop_decelerates_and_ignores_commands_until_play(how):
+def test_program_stop_brakes_within_stop_time_and_ignores_commands_until_play(how):
     a = arm("ur10e", 0)
     v = np.array([1.0, -1.0, 2.0, 0.5, 0.0, -2.0])
     run(a, lambda t: v if t == 0.0 else None, 0.5)
@@ -372,10 +372,11 @@ def test_program_stop_decelerates_and_ignores_commands_until_play(how):
     assert not a.program_running and not a.protective_stopped and a.reason
     t, out = run(a, lambda t: v, 0.5, t0=0.5)
     assert np.all(out[-10:] == 0) or np.abs(out[-10:]).max() < 1e-9
-    # decelerating no faster than the limit, the 2 rad/s joints need 2/40 s (+ lag)
-    at_rest = t[np.argmax(np.abs(out).max(axis=1) < 1e-3)] - 0.5
-    assert 0.05 <= at_rest <= 0.05 + 0.1
-    assert np.abs(np.diff(out, axis=0)).max() <= 40.0 * DT + 1e-12
+    # every joint brakes linearly from its velocity to rest within stop_time, as in a protective stop
+    at_rest = t[np.argmax(np.abs(out).max(axis=1) < 1e-9)] - 0.5
+    assert at_rest == pytest.approx(a.profile.stop_time, abs=2 * DT)
+    k = int(round(0.1 / DT))
+    np.testing.assert_allclose(out[k], v * (1.0 - (t[k] - 0.5 + DT) / a.profile.stop_time), atol=0.05)
     # play: the old command is not resumed, a new one is followed
     assert a.dashboard_play() and a.program_running
     _, out = run(a, lambda t: None, 0.1, t0=1.0)

@@ -2,7 +2,8 @@
 
 The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
 
-1. a controller aborted (AdmittanceState ABORTED);
+1. a controller aborted (AdmittanceState ABORTED) or made a fail-safe stop (STOPPING with a reason
+   starting :data:`FAIL_SAFE`: a robot or the other controller failed);
 2. the box left the palms: palm-to-box motion above :data:`PALM_MOTION_MM` or :data:`PALM_MOTION_DEG`
    (palm pose from the joint states against the box pose; the elastic pads alone deflect about
    2 mm / 2° on the shipped demo, so smaller motion is not evidence of slip);
@@ -21,6 +22,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from dual_grasp.analysis.run import RunMetrics
+
+FAIL_SAFE = "halt: "
+"""Reason prefix of a controller's fail-safe stop (``dual_grasp.control.supervisor.HALT``; analysis does not
+import the control layer, test_verdict checks that the two agree)."""
 
 PALM_MOTION_MM = 5.0  # mm, palm-to-box translation that the pads' deflection (~2 mm) cannot explain
 PALM_MOTION_DEG = 5.0  # deg, the same for rotation (~2° of pad twist)
@@ -67,6 +72,11 @@ def judge(m: RunMetrics) -> Verdict:
     aborts = [(t, side, reason) for t, side, name, reason in m.transitions if name == "ABORTED"]
     failed += [f"{side} controller aborted at t = {t:.3f} s ({reason or 'no reason given'})"
                for t, side, reason in aborts]
+    halts = [(t, side, reason) for t, side, name, reason in m.transitions
+             if name == "STOPPING" and reason.startswith(FAIL_SAFE)]
+    failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason[len(FAIL_SAFE):]})"
+               for t, side, reason in halts]
+    aborts += halts
     if not aborts:
         checked.append("no controller abort" if m.transitions else "controller states not recorded")
 

@@ -1,8 +1,8 @@
 """Closed loop without ROS: both admittance controllers and the simulator in lockstep (2 ms).
 
-``run_closed_loop(plan, scene)`` runs pre-squeeze (support under the box), releases the support
-at s = 0, executes the plan, holds, and returns time series plus the acceptance metrics: true slip
-(contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
+``run_closed_loop(plan, scene)`` takes the readings at rest (``REST`` s), runs the pre-squeeze (support
+under the box), releases the support at s = 0, executes the plan, holds, and returns time series plus
+the acceptance metrics: true slip (contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
 ε_max / ε_med (eqs 36-38), the friction cone with the true μ at every sample and the coupled
 (limit-surface) friction ratio.
 """
@@ -15,8 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dual_grasp.control.admittance import AdmittanceController, State
+from dual_grasp.control.admittance import AdmittanceController, Command, Peers, State
+from dual_grasp.control.filter import LowPass
 from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.control.supervisor import is_fail_safe
 from dual_grasp.model.friction import FRICTION_MODELS, cone_ratio, sliding_weights, torsional_mu
 from dual_grasp.model.grasp import contact_forces
 from dual_grasp.model.kinematics import UR10E_DH, Arm
@@ -25,7 +27,7 @@ from dual_grasp.model.path import ObjectMotion, rot_xyz
 from dual_grasp.model.plan import SCHEMA, Plan
 from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
-from dual_grasp.sim.driver import DriverArm, FidelityProfile, fidelity_profile
+from dual_grasp.sim.driver import DriverArm, FidelityProfile, fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.mjcf import SimParams
 from dual_grasp.sim.simulator import Readings, Simulator
@@ -37,11 +39,12 @@ class ClosedLoopResult:
 
     Attributes
     ----------
-    t : (k,) s, time since the start of the pre-squeeze; the plan's s = 0 is at ``t_start``.
+    t : (k,) s, time since the controllers took the plan (``REST`` s before the pre-squeeze); the plan's
+        s = 0 is at ``t_start``.
     t_start, t_e : s, start and duration of the plan.
     s : (k,) path parameter executed (left controller).
     state : (k, 2) controller states [left, right] (``State`` values).
-    f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor.
+    f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor, low-passed as the controllers do.
     f_n_true : (k, 2) N, ground-truth pushing normal force of each contact (simulator contact wrench).
     f_n_plan : (k, 2) N, planned pushing normal force |f_N| at the executed s.
     f_p_est : (k,) N, internal force estimated by the left controller (eq 9).
@@ -54,6 +57,8 @@ class ClosedLoopResult:
     q, qd : (k, 2, 6) joint angles (rad) and velocities (rad/s) [side, joint], UR joint order.
     contact_wrench : (k, 2, 6) N, N m: wrench each palm exerts on the box, F_0, about the contact centre (truth).
     transitions : the controllers' state changes, (step k, side index, state value, reason) in time order.
+    t_fault : s, time of the first scheduled fault (inf: none).
+    notes : the controllers' warnings (software tare), in time order.
     metrics : dict of the acceptance figures (see :func:`metrics`).
     """
 
@@ -77,6 +82,16 @@ class ClosedLoopResult:
     contact_wrench: np.ndarray
     transitions: list[tuple[int, int, int, str]]
     metrics: dict[str, float]
+    t_fault: float = math.inf
+    notes: tuple[str, ...] = ()
+
+
+REST_SPEED = 0.02
+"""rad/s, every joint of both arms slower than this is at rest (the fault acceptance)."""
+ZERO_STEP = 10
+"""The step at which the controllers' zero_ftsensor acts (the box settled on its support, before the rest window)."""
+REST = 0.15
+"""s between the plan take and the pre-squeeze: the controllers' readings at rest (their rest check and tare)."""
 
 
 def _measure(arms: dict[str, DriverArm], sim: Simulator, r: Readings) -> dict[str, np.ndarray]:
@@ -118,8 +133,10 @@ def run_closed_loop(
     profile : how the robots and their drivers behave (default ``ideal``: perfect sensors, instant actuators);
         ``ur10e``: the F/T sensor's errors and the command path of :class:`dual_grasp.sim.driver.DriverArm`.
         The controllers zero the sensors (``zero_ftsensor``) before the pre-squeeze, as the nodes do.
-    faults : the fault schedule (``sign``, ``tare_fail``, ``protective_stop``, ``program_stop`` act here;
-        ``stall`` and ``kill`` need the ROS graph).
+    faults : the fault schedule; every kind acts here: ``stall`` freezes that arm's readings (stamps and
+        values), ``kill`` stops stepping that arm's controller (its arm keeps the last command, the other
+        controller sees it silent and stops that arm through its driver's ``hand_back_control``), ``frame``
+        gives its wrench the wrong ``frame_id``.
 
     Returns
     -------
@@ -131,9 +148,7 @@ def run_closed_loop(
     box[:3, :3] = rot_xyz(smp.theta[0])
     box[:3, 3] = smp.r[0]
     sim = Simulator(scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
-    t_start = gains.presqueeze_time
-    ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains, plan, t_start)
-            for side in SIDES}
+    ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains) for side in SIDES}
     dt = sim.dt
     profile = profile or fidelity_profile("ideal")
     faults = faults or FaultSchedule()
@@ -141,6 +156,9 @@ def run_closed_loop(
                             faults.wrench_sign(side), faults.tare_fail(side),
                             faults.wrong_frame(side)) for side in SIDES}
     s_prev = -math.inf
+    t_start = REST + gains.presqueeze_time
+    for c in ctrl.values():
+        c.load_plan(plan, t_start)
     t_e = float(smp.t[-1] - smp.t[0])
     steps = int(math.ceil((t_start + t_e + hold_time) / dt))
     t = np.empty(steps)
@@ -160,29 +178,63 @@ def run_closed_loop(
     qd_all = np.zeros((steps, 2, 6))
     cw_all = np.zeros((steps, 2, 6))
     transitions: list[tuple[int, int, int, str]] = []
+    notes: list[str] = []
     plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
     # ground truth with the true μ (the simulator's), not μ*: what the rubber really allows
     w_sliding = sliding_weights(scene.mu)
     w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(scene.mu, torsional_mu(scene.mu, scene.contact_radius))
     palm_ref: dict[str, np.ndarray] = {}
+    frames = {side: wrench_frame(profile.name, side) for side in SIDES}
+    ft_filter = LowPass(gains.ft_cutoff)
     readings = sim.readings()
     measured = _measure(arms, sim, readings)
-    for arm in arms.values():  # the controllers' zero_ftsensor, palms at rest on the box before the pre-squeeze
-        arm.zero_ftsensor()
-    measured = _measure(arms, sim, readings)
+    seen = {side: (readings.q[side], measured[side], 0.0) for side in SIDES}  # newest (q, wrench, stamp) received
+    last: dict[str, Command | None] = dict.fromkeys(SIDES)
+    t_last = dict.fromkeys(SIDES, 0.0)
+    killed: set[str] = set()
+    t_fault = math.inf
     for k in range(steps):
         tk = sim.t
+        if k == ZERO_STEP:  # the controllers' zero_ftsensor, palms at rest on the box, before the rest window
+            for arm in arms.values():
+                arm.zero_ftsensor()
+            measured = _measure(arms, sim, readings)
         qd = {}
         for side, arm in arms.items():
             for f in faults.due(side, s_prev, tk - t_start):
+                t_fault = min(t_fault, tk)
                 if f.kind == "protective_stop":
                     arm.protective_stop(f"fault {f.spec}")
                 elif f.kind == "program_stop":
                     arm.dashboard_stop()
+                elif f.kind == "kill":
+                    killed.add(side)
+            if faults.stalled(side, tk - t_start):
+                t_fault = min(t_fault, tk)
+            else:
+                seen[side] = (readings.q[side], measured[side], tk)
         s_prev = tk - t_start
         for j, side in enumerate(SIDES):
-            cmd = ctrl[side].step(tk, readings.q[side], measured["left"], measured["right"], dt)
-            arms[side].cmd(tk, cmd.qd)
+            other = SIDES[1 - j]
+            if side not in killed:
+                c = ctrl[side]
+                for sd in SIDES:
+                    c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
+                partner = last[other]
+                peers = Peers(program_running=(arms["left"].program_running, arms["right"].program_running),
+                              speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
+                              partner_state=None if partner is None else partner.state,
+                              partner_reason="" if partner is None else partner.reason,
+                              partner_age=tk - t_last[other])
+                stamps = (seen[side][2], seen["left"][2], seen["right"][2])
+                cmd = c.step(tk, seen[side][0], seen["left"][1], seen["right"][1], dt, stamps, peers)
+                notes.extend(c.notes)
+                c.notes.clear()
+                if cmd.stop_partner:
+                    arms[other].hand_back_control()
+                arms[side].cmd(tk, cmd.qd)
+                last[side], t_last[side] = cmd, tk
+            cmd = last[side]
             qd[side] = arms[side].applied_qd(tk, dt)
             state[k, j] = int(cmd.state)
             if k == 0 or state[k - 1, j] != state[k, j]:
@@ -206,11 +258,12 @@ def run_closed_loop(
         tau = min(max(readings.t - t_start, 0.0), t_e)
         i = min(int(round(tau / plan.dt)), len(smp) - 1)
         f_n_plan[k] = np.abs(plan_fn[i])
+        fn_ft = np.zeros(2)
         for j, side in enumerate(SIDES):
             P = sim.palm_pose(side)
             f0 = -(P[:3, :3] @ measured[side][:3])  # palm on object as the F/T sensor reads it, F_0
             sign = 1.0 if side == "left" else -1.0
-            f_n[k, j] = sign * float(R_0l[:, 2] @ f0)
+            fn_ft[j] = sign * float(R_0l[:, 2] @ f0)
             cw = readings.contact_wrench[side]
             q_all[k, j], qd_all[k, j], cw_all[k, j] = readings.q[side], readings.qd[side], cw
             fl = R_0l.T @ cw[:3]
@@ -224,10 +277,12 @@ def run_closed_loop(
                 slip[k, j] = (sl[0] * 1e3, math.degrees(sl[1]))
                 d, ang = pose_distance(palm_ref[side], np.linalg.inv(T_b) @ P)
                 palm[k, j] = (d * 1e3, math.degrees(ang))
+        f_n[k] = ft_filter.update(fn_ft, dt)
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,
-                           contact_wrench=cw_all, transitions=transitions, metrics={})
+                           contact_wrench=cw_all, transitions=transitions, metrics={}, t_fault=t_fault,
+                           notes=tuple(notes))
     return dataclasses.replace(res, metrics=metrics(res))
 
 
@@ -242,7 +297,10 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     by the simulator against the plan's), ``eps_ft_max/med_left/right`` (the same from the F/T
     sensors, which also feel the inertia of palm and pad, like the paper's), ``inside_cone`` (1.0 if
     the true-μ sliding ratio < 1 at every held sample),
-    ``max_sliding_ratio``, ``max_coupled_ratio``, ``aborted`` (1.0 if a controller aborted).
+    ``max_sliding_ratio``, ``max_coupled_ratio``, ``aborted`` (1.0 if a controller aborted or stopped
+    fail-safe),
+    ``fn_true_max`` (N, the largest true normal force of either palm); after a fault also ``stop_time`` (s
+    from the fault until both arms' joint speeds stay below ``REST_SPEED``) and ``recorded_after_fault`` (s).
     """
     held = res.t > res.t_start
     run = held & (res.t <= res.t_start + res.t_e)
@@ -260,7 +318,16 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     out["max_sliding_ratio"] = float(res.sliding_ratio[held].max())
     out["max_coupled_ratio"] = float(res.coupled_ratio[held].max())
     out["inside_cone"] = float(out["max_sliding_ratio"] < 1.0)
-    out["aborted"] = float(np.any(res.state == int(State.ABORTED)))
+    out["aborted"] = float(np.any(res.state == int(State.ABORTED))
+                           or any(is_fail_safe(reason) for *_, reason in res.transitions))
+    out["fn_true_max"] = float(res.f_n_true.max())
+    if math.isfinite(res.t_fault):
+        moving = np.abs(res.qd).max(axis=(1, 2)) >= REST_SPEED
+        after = res.t >= res.t_fault
+        last_moving = np.flatnonzero(moving & after)
+        t_rest = res.t[last_moving[-1]] if last_moving.size else res.t_fault
+        out["stop_time"] = float(t_rest - res.t_fault)
+        out["recorded_after_fault"] = float(res.t[-1] - res.t_fault)
     return out
 
 

@@ -44,7 +44,7 @@ from dual_grasp.control.supervisor import (
     rest_fault,
 )
 from dual_grasp.control.wrench import estimate_wrench
-from dual_grasp.model.friction import cone_ratio, friction_model, sliding_weights, torsional_mu
+from dual_grasp.model.friction import cone_ratio, sliding_weights
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, Scene
 
@@ -74,7 +74,7 @@ class Diagnostics:
     pose_offset_position : (3,) m, admittance position offset R_d·Δr_cd in F_0.
     pose_offset_rotation : (3,) ε_cd, vector part of the orientation offset quaternion.
     commanded_twist : (6,) [m/s, rad/s] in F_0, including pose feedback.
-    friction_ratio : max over palms of the measured friction utilisation under the plan's friction model (true μ).
+    friction_ratio : max over palms of measured |f_T|/(μ|f_N|).
     slip_detected : friction_ratio has been above the gains' slip_ratio for at least detect_time.
     """
 
@@ -178,9 +178,6 @@ class AdmittanceController:
         Precomputes both palm trajectories (the expensive part) so that steps only interpolate.
         """
         self.supervisor.load(plan, t_start)
-        # slip is judged with the friction model the plan was made with (its cones, the true μ)
-        self._sliding = friction_model(plan.params.friction_model).cone_weights(
-            self.scene.mu, torsional_mu(self.scene.mu, self.scene.contact_radius))
         self.law.reset()
         self._t_prev = None
         for side in SIDES:

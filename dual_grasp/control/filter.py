@@ -1,7 +1,7 @@
 """The F/T low-pass: a first-order filter on each reading, and the rest window for taring.
 
 y_k = y_{k-1} + α (x_k − y_{k-1}), α = 1 − exp(−2π f_c dt): the discrete first-order low-pass with corner
-f_c. Against the UR10e sensor's 1 N white noise at 500 Hz it leaves σ·√(α/(2 − α)) (0.35 N at 40 Hz);
+f_c. Against the UR10e sensor's 1 N white noise at 500 Hz it leaves σ·√(α/(2 − α)) (0.50 N at 40 Hz);
 its delay at low frequency is 1/(2π f_c) (4 ms at 40 Hz), of the order of the driver's command latency
 and below its velocity-loop lag, and inside the admittance's own normal-direction pole D/M = 72 rad/s
 (11.5 Hz) by a factor of 3.5 (docs/control.md, "F/T filter").

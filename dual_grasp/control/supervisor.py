@@ -7,7 +7,8 @@ IDLE. A fault (stale > ``stale_timeout`` or NaN inputs, palm not at the plan sta
 command) latches ABORTED until a new plan is loaded. A fault of the robots or of the other controller
 (:func:`peer_fault`: a robot program not running, speed scaling below 100 %, the other controller aborted,
 halting or silent) halts: the plan clock slows linearly to rest within ``halt_time``, as a UR protective
-stop brakes, the squeeze the plan has there is kept, then ABORTED at rest (the pads stay squeezed).
+stop brakes, the squeeze the plan has there is kept, then HOLDING at rest with the squeeze regulated (reason
+``halted: ...``; a velocity-commanded arm frozen under load creeps, and the squeeze with it).
 Slip (measured friction ratio above ``slip_ratio`` for ``detect_time``) starts a controlled stop;
 crushing (estimated f_p above the plan's fp_max + ``crush_margin`` for ``detect_time``) does the same
 and eases the squeeze to the least one that holds the box at rest (docs/robustness.md rows 5-7).
@@ -51,6 +52,13 @@ MOVING = frozenset((State.EXECUTING, State.STOPPING))
 _INPUTS = ("joint state", "left wrench", "right wrench")
 HALT = "halt: "
 """Prefix of the reason of a fail-safe stop in progress (STOPPING), so that the other controller halts too."""
+HALTED = "halted: "
+"""Prefix of the reason of the HOLDING that ends a fail-safe stop: at rest, the squeeze kept, a fault all the same."""
+
+
+def is_fail_safe(reason: str) -> bool:
+    """True for the reason of a fail-safe stop, in progress or ended (a run that had a fault)."""
+    return reason.startswith((HALT, HALTED))
 
 
 @dataclass(frozen=True)
@@ -99,8 +107,8 @@ def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bo
         return f"{other} controller {silent}: its arm is stopped through its driver", True
     if peers.partner_state == State.ABORTED:
         return f"{other} controller aborted ({peers.partner_reason})", False
-    if peers.partner_state == State.STOPPING and peers.partner_reason.startswith(HALT):
-        return f"{other} controller halting ({peers.partner_reason[len(HALT):]})", False
+    if is_fail_safe(peers.partner_reason):
+        return f"{other} controller halting ({peers.partner_reason.split(': ', 1)[1]})", False
     return "", False
 
 
@@ -297,11 +305,12 @@ class Supervisor:
         """Fail-safe stop at time t (s): the plan clock slows linearly to rest within ``halt_time``.
 
         τ̇ = λ = 1 − (t − t_halt)/halt_time: every joint's planned velocity falls linearly, as a UR protective
-        stop brakes the other arm, along the plan's path and with its squeeze; then ABORTED at rest. Outside
-        EXECUTING/STOPPING nothing moves and it aborts at once. A halt in progress is not restarted.
+        stop brakes the other arm, along the plan's path and with its squeeze; then HOLDING at rest. Outside
+        EXECUTING/STOPPING: in the pre-squeeze (the box on its support) it aborts at once; HOLDING and RELEASING
+        are at rest and go on. A halt in progress is not restarted.
         """
         run = self.run
-        if self.halting or self.state in (State.ABORTED, State.IDLE) or run is None:
+        if self.halting or self.state in (State.ABORTED, State.IDLE, State.HOLDING, State.RELEASING) or run is None:
             return
         if self.state not in MOVING:
             self.abort(f"{reason}; stopped at s = {run.ref.at(run.tau).s:.3f}")
@@ -342,7 +351,7 @@ class Supervisor:
             smp = ref.at(run.tau).time_scaled(lam, -1.0 / g.halt_time if lam > 0.0 else 0.0)
             f_pd = smp.f_p
             if lam <= 0.0:
-                self.abort(f"{run.halt_reason}; both arms stopped at s = {smp.s:.3f}, squeeze kept")
+                self._set(State.HOLDING, f"{HALTED}{run.halt_reason}; stopped at s = {smp.s:.3f}, squeeze kept")
         elif self.state == State.STOPPING and run.stop is not None:
             ds, sd, sdd, _ = run.stop.at(t - run.t_stop)
             run.tau = ref.tau_of_s(run.s_stop + ds)

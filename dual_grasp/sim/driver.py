@@ -41,7 +41,7 @@ from dual_grasp.errors import ConfigError
 from dual_grasp.model.scene import SIDES
 
 __all__ = ["PARAM", "PARAMS", "PROFILES", "DriverArm", "FidelityProfile", "ProfileParam", "fidelity_profile",
-           "node_overrides"]
+           "node_overrides", "wrench_frame"]
 
 PROFILES: tuple[str, ...] = ("ur10e", "ideal")
 
@@ -259,6 +259,12 @@ def node_overrides(values: Mapping[str, float]) -> dict[str, float]:
     return {k: float(v) for k, v in values.items() if k in PARAM and float(v) != PARAM[k].default}
 
 
+def wrench_frame(profile: str, side: str) -> str:
+    """The ``frame_id`` of ``side``'s wrench on a profile: the driver's (>= 3.8.0) ``<side>_tool0_controller``
+    on ``ur10e``, the simulator's palm ``<side>_palm`` on ``ideal`` (what the controllers' frame check expects)."""
+    return f"{side}_tool0_controller" if profile == "ur10e" else f"{side}_palm"
+
+
 # ---------------------------------------------------------------------------------------------- the arm
 _STREAM_CLOCK, _STREAM_SENSOR, _STREAM_STATE = 0, 1, 2
 _BLOCK = 4096  # cycles of clock jitter drawn at once, so stamps(k) is a pure function of k
@@ -363,11 +369,11 @@ class DriverArm:
     # ------------------------------------------------------------------------------------- properties
     @property
     def frame_id(self) -> str:
-        """``frame_id`` of the wrench: the driver's (>= 3.8.0) on ``ur10e``, the simulator's palm on ``ideal``;
-        a pre-3.8.0 driver's ``<side>_tool0`` under a ``frame`` fault."""
+        """``frame_id`` of the wrench (:func:`wrench_frame`); a pre-3.8.0 driver's ``<side>_tool0`` under a
+        ``frame`` fault."""
         if self._wrong_frame:
             return f"{self.side}_tool0"
-        return f"{self.side}_tool0_controller" if self.profile.name == "ur10e" else f"{self.side}_palm"
+        return wrench_frame(self.profile.name, self.side)
 
     @property
     def program_running(self) -> bool:
@@ -528,16 +534,22 @@ class DriverArm:
         self._pending.clear()  # the hardware interface sends nothing while the program is not running
         self._target = np.zeros(6)
 
-    def hand_back_control(self) -> bool:
-        """``io_and_status_controller/hand_back_control``: the external-control program ends."""
+    def _program_ends(self, reason: str) -> None:
+        """The program stops while the arm may move: it brakes to rest within stop_time, like a protective
+        stop (assumption: the sources do not say how a stopped speedj decelerates; docs/fidelity.md)."""
         if self._running:
-            self._stop_program("hand_back_control")
+            self._stop_program(reason)
+            if self._brake is None:
+                self._brake = (None, self._v.copy())
+
+    def hand_back_control(self) -> bool:
+        """``io_and_status_controller/hand_back_control``: the external-control program ends, the arm brakes."""
+        self._program_ends("hand_back_control")
         return True
 
     def dashboard_stop(self) -> bool:
-        """``dashboard_client/stop``: the program stops; the arm decelerates to rest at cmd_accel."""
-        if self._running:
-            self._stop_program("dashboard stop")
+        """``dashboard_client/stop``: the program stops; the arm brakes to rest within stop_time."""
+        self._program_ends("dashboard stop")
         return True
 
     def dashboard_play(self) -> bool:

@@ -1,0 +1,150 @@
+"""The controller's supervision of the robots and of the other controller (fail-safe halt), its F/T filter,
+rest check, software tare, sign and frame checks: the real controller on a real small plan, and the closed
+loop with MuJoCo and the ur10e driver model for the faults of the fault catalogue."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dual_grasp.analysis.verdict import FAIL_SAFE
+from dual_grasp.app.closed_loop import run_closed_loop
+from dual_grasp.control.admittance import AdmittanceController, Peers, State
+from dual_grasp.control.filter import LowPass, lowpass
+from dual_grasp.control.gains import load_gains
+from dual_grasp.control.supervisor import HALT, frame_fault, peer_fault
+from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.path import Path
+from dual_grasp.planning import PlanOptions, plan_grasp
+from dual_grasp.sim.driver import fidelity_profile, wrench_frame
+from dual_grasp.sim.faults import FaultSchedule
+
+DT = 0.002
+SHORT = {
+    "name": "short6d", "degree": 4,
+    "position_control_points": [[0.6, 0.0, 0.4], [0.65, 0.05, 0.45], [0.6, 0.1, 0.5], [0.6, 0.05, 0.6],
+                                [0.55, 0.0, 0.65]],
+    "angle_control_points": [[0, 0, 0], [0.1, 0, 0.05], [0.2, 0.1, 0.1], [0.15, 0.1, 0.2], [0.1, 0.05, 0.2]],
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def plan(scene):
+    return plan_grasp(scene, Path.from_dict(SHORT), "variable", PlanOptions(intervals=12))
+
+
+def _wrench(f_n: float) -> np.ndarray:
+    return np.array([0.0, 0.0, -f_n, 0.0, 0.0, 0.0])
+
+
+def _q(plan, s: float) -> np.ndarray:
+    smp = plan.samples
+    return np.array([np.interp(s, smp.s, smp.q_left[:, j]) for j in range(6)])
+
+
+def test_halt_prefix_is_the_one_the_verdict_reads():
+    assert HALT == FAIL_SAFE
+
+
+def test_lowpass_noise_and_delay():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((20000, 6))
+    y = lowpass(x, DT, 40.0)
+    assert 0.45 < y[1000:].std() < 0.55, "1 N white noise at 500 Hz leaves 0.5 N at 40 Hz"
+    f = LowPass(40.0)
+    out = [f.update(np.full(6, 1.0 if k else 0.0), DT)[0] for k in range(200)]
+    k63 = int(np.argmax(np.array(out) >= 1 - math.exp(-1)))
+    assert k63 * DT == pytest.approx(1 / (2 * math.pi * 40.0), abs=DT)
+
+
+@pytest.mark.parametrize(("peers", "words"), [
+    (Peers(program_running=(False, True)), "left robot program not running"),
+    (Peers(speed_scaling=(1.0, 0.5)), "right speed scaling 50 %"),
+    (Peers(partner_state=State.ABORTED, partner_reason="x"), "right controller aborted (x)"),
+    (Peers(partner_state=State.STOPPING, partner_reason=HALT + "y"), "right controller halting (y)"),
+    (Peers(partner_age=0.06), "right controller silent for 60 ms"),
+])
+def test_peer_faults_name_the_arm(peers, words):
+    reason, silent = peer_fault("left", peers, 0.05)
+    assert words in reason
+    assert silent == ("silent" in words)
+    assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.049), 0.05) == ("", False)
+
+
+def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):
+    gains = load_gains()
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), gains, plan, 0.0)
+    t, s = 0.0, 0.0
+    ok = Peers(partner_state=State.EXECUTING)
+    while t < 0.4:
+        cmd = c.step(t, _q(plan, s), _wrench(30.0), _wrench(30.0), DT, peers=ok)
+        s = cmd.diagnostics.s
+        t += DT
+    tau0 = c.supervisor.run.tau
+    bad = Peers(program_running=(True, False), partner_state=State.EXECUTING)
+    taus, states = [], []
+    while t < 0.4 + gains.halt_time + 0.1:
+        cmd = c.step(t, _q(plan, s), _wrench(30.0), _wrench(30.0), DT, peers=bad)
+        s = cmd.diagnostics.s
+        taus.append(c.supervisor.run.tau)
+        states.append(cmd.state)
+        t += DT
+    assert states[0] == State.STOPPING and c.reason.startswith("halted: right robot program not running")
+    assert states[-1] == State.HOLDING
+    # τ runs on by ∫λ = halt_time / 2 and no further: no catch-up
+    assert taus[-1] - tau0 == pytest.approx(gains.halt_time / 2, abs=2 * DT)
+    assert cmd.diagnostics.f_p_desired == pytest.approx(c.ref.at(taus[-1]).f_p)
+
+
+def test_silent_partner_is_stopped_once(scene, plan):
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)
+    c.step(0.0, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
+    silent = Peers(partner_state=State.EXECUTING, partner_age=0.06)
+    first = c.step(DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
+    again = c.step(2 * DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
+    assert first.stop_partner and not again.stop_partner and first.state == State.STOPPING
+
+
+def test_frame_fault_names_the_arm_and_the_cause():
+    assert frame_fault("left", "left_tool0_controller", wrench_frame("ur10e", "left")) == ""
+    assert frame_fault("right", "right_palm", wrench_frame("ideal", "right")) == ""
+    reason = frame_fault("right", "right_tool0", "right_tool0_controller")
+    assert "right wrench frame_id 'right_tool0'" in reason and "driver version" in reason
+
+
+@pytest.mark.parametrize(("fault", "words"), [
+    ("sign:left", "left F/T sensor reads the normal force the wrong way"),
+    ("sign:right", "right F/T sensor reads the normal force the wrong way"),
+    ("frame:right", "right wrench frame_id 'right_tool0'"),
+])
+def test_sign_and_frame_faults_refuse_the_start_before_the_squeeze_builds(scene, plan, fault, words):
+    res = run_closed_loop(plan, scene, hold_time=0.0, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs([fault]))
+    aborts = [(k, r) for k, _, st, r in res.transitions if st == State.ABORTED]
+    assert aborts and words in aborts[0][1]
+    k = aborts[0][0]
+    assert res.t[k] < res.t_start, "refused in the pre-squeeze"
+    assert res.f_n_true.max() <= plan.samples.f_p[0] + 5.0
+    assert res.metrics["aborted"] == 1.0
+
+
+def test_tare_fail_is_tared_in_software_and_held(scene, plan):
+    res = run_closed_loop(plan, scene, hold_time=0.2, profile=fidelity_profile("ur10e", 1),
+                          faults=FaultSchedule.from_specs(["tare_fail:left"]))
+    assert any(n.startswith("left F/T force at rest") and "tared" in n for n in res.notes)
+    assert not any("right F/T" in n for n in res.notes)
+    assert res.metrics["aborted"] == 0.0 and res.metrics["slip_mm"] < 2.0
+
+
+@pytest.mark.parametrize("fault", ["protective_stop:left@0.3", "program_stop:right@0.3", "kill:left@0.3",
+                                   "stall:right@0.3+0.1"])
+def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, plan, fault):
+    res = run_closed_loop(plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs([fault]))
+    m = res.metrics
+    assert m["aborted"] == 1.0 and m["stop_time"] <= 0.5
+    assert m["recorded_after_fault"] >= 1.0
+    after = res.t > res.t_fault + m["stop_time"]
+    assert np.abs(res.qd[after]).max() < 0.02

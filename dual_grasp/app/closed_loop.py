@@ -148,7 +148,9 @@ def run_closed_loop(
     box[:3, :3] = rot_xyz(smp.theta[0])
     box[:3, 3] = smp.r[0]
     sim = Simulator(scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0], sim_params)
-    ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains) for side in SIDES}
+    ctrl = {side: AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)), gains,
+                                       partner_arm=Arm.from_setup(scene.robot(SIDES[1 - j])))
+            for j, side in enumerate(SIDES)}
     dt = sim.dt
     profile = profile or fidelity_profile("ideal")
     faults = faults or FaultSchedule()
@@ -188,7 +190,8 @@ def run_closed_loop(
     ft_filter = LowPass(gains.ft_cutoff)
     readings = sim.readings()
     measured = _measure(arms, sim, readings)
-    seen = {side: (readings.q[side], measured[side], 0.0) for side in SIDES}  # newest (q, wrench, stamp) received
+    # newest (q, wrench, stamp, qd) received of each arm
+    seen = {side: (readings.q[side], measured[side], 0.0, readings.qd[side]) for side in SIDES}
     last: dict[str, Command | None] = dict.fromkeys(SIDES)
     t_last = dict.fromkeys(SIDES, 0.0)
     killed: set[str] = set()
@@ -212,7 +215,7 @@ def run_closed_loop(
             if faults.stalled(side, tk - t_start):
                 t_fault = min(t_fault, tk)
             else:
-                seen[side] = (readings.q[side], measured[side], tk)
+                seen[side] = (readings.q[side], measured[side], tk, readings.qd[side])
         s_prev = tk - t_start
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
@@ -221,11 +224,13 @@ def run_closed_loop(
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
                 partner = last[other]
+                fresh = tk - seen[other][2] <= gains.stale_timeout
                 peers = Peers(program_running=(arms["left"].program_running, arms["right"].program_running),
                               speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
                               partner_state=None if partner is None else partner.state,
                               partner_reason="" if partner is None else partner.reason,
-                              partner_age=tk - t_last[other])
+                              partner_age=tk - t_last[other], partner_q=seen[other][0] if fresh else None,
+                              partner_qd=seen[other][3] if fresh else None)
                 stamps = (seen[side][2], seen["left"][2], seen["right"][2])
                 cmd = c.step(tk, seen[side][0], seen["left"][1], seen["right"][1], dt, stamps, peers)
                 notes.extend(c.notes)
@@ -235,7 +240,7 @@ def run_closed_loop(
                 arms[side].cmd(tk, cmd.qd)
                 last[side], t_last[side] = cmd, tk
             cmd = last[side]
-            qd[side] = arms[side].applied_qd(tk, dt)
+            qd[side] = arms[side].applied_qd(tk, dt, readings.q[side])
             state[k, j] = int(cmd.state)
             if k == 0 or state[k - 1, j] != state[k, j]:
                 transitions.append((k, j, int(cmd.state), cmd.reason))

@@ -23,6 +23,7 @@ A fault while the plan moves the arm does not freeze it: the last command ramps 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -31,7 +32,7 @@ import numpy as np
 from dual_grasp.control.filter import LowPass, RestWindow
 from dual_grasp.control.gains import AdmittanceGains
 from dual_grasp.control.law import AdmittanceLaw, joint_velocities
-from dual_grasp.control.reference import PlanReference
+from dual_grasp.control.reference import PalmSample, PlanReference
 from dual_grasp.control.supervisor import (
     MOVING,
     LastingCondition,
@@ -123,15 +124,18 @@ class AdmittanceController:
     gains : admittance gains and timings (``load_gains()``).
     plan, t_start : optionally a plan to load at once, with the time (s, same clock as ``step``)
         at which s = 0 is executed; the pre-squeeze runs during the ``presqueeze_time`` before it.
+    partner_arm : kinematics of the other robot, for a fail-safe stop that follows the other palm
+        (None: such a stop follows the plan to rest instead).
     """
 
     def __init__(self, side: str, scene: Scene, arm: ArmKinematics, gains: AdmittanceGains,
-                 plan: Plan | None = None, t_start: float = 0.0) -> None:
+                 plan: Plan | None = None, t_start: float = 0.0, partner_arm: ArmKinematics | None = None) -> None:
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         self.side = side
         self.scene = scene
         self.arm = arm
+        self.partner_arm = partner_arm
         self.gains = gains
         self.sigma = 1.0 if side == "left" else -1.0  # sign of h_p in this palm's wrench (eq 10)
         self.supervisor = Supervisor(side, scene, gains)
@@ -144,7 +148,9 @@ class AdmittanceController:
         self.offset = {s: np.zeros(6) for s in SIDES}
         self._sign = {s: LastingCondition(SIGN_TIME) for s in SIDES}
         self._qd_last = np.zeros(6)
-        self._brake: tuple[float, np.ndarray] | None = None  # (start time, command then) of a braking abort
+        self._brake: tuple[float, float] | None = None  # (start time, plan time then) of a blind halt
+        self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
+        self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_stopped = False
         self.notes: list[str] = []  # warnings for the caller to log (software tare), oldest first
         if plan is not None:
@@ -186,6 +192,8 @@ class AdmittanceController:
             self.offset[side] = np.zeros(6)
             self._sign[side] = LastingCondition(SIGN_TIME)
         self._brake = None
+        self._follow = None
+        self._grasp = None
         self._qd_last = np.zeros(6)
         self._partner_stopped = False
 
@@ -203,16 +211,18 @@ class AdmittanceController:
     def abort(self, reason: str, t: float | None = None) -> None:
         """Latch ABORTED until a new plan is loaded.
 
-        With the time ``t`` (s) of a fault while the plan moves the arm, the last command ramps linearly to
-        zero within ``halt_time`` (:meth:`braking`); otherwise zero velocity at once.
+        With the time ``t`` (s) of a fault while the plan moves the arm (inputs lost), the arm is brought to
+        rest blind along the plan: q̇ = q̇_plan(τ)·λ with τ̇ = λ = 1 − (t − t_fault)/halt_time, the feedforward
+        of the other controller's halt (:meth:`braking`); otherwise zero velocity at once.
         """
         moving = self.supervisor.state in MOVING
+        run = self.supervisor.run
         self.supervisor.abort(reason)
-        if t is not None and moving and self._brake is None:
-            self._brake = (t, self._qd_last.copy())
+        if t is not None and moving and self._brake is None and run is not None:
+            self._brake = (t, run.tau)
 
     def braking(self, t: float) -> bool:
-        """True while an abort's command ramp is not yet at zero at time t (s)."""
+        """True while a blind halt (:meth:`abort` while moving) is not yet at rest at time t (s)."""
         return self._brake is not None and t - self._brake[0] < self.gains.halt_time
 
     def check_frame(self, side: str, frame_id: str, expected: str, t: float | None = None) -> str:
@@ -262,14 +272,21 @@ class AdmittanceController:
             return self._zero(t)
         stop_partner = False
         if peers is not None:
-            fault, silent = peer_fault(self.side, peers, self.gains.partner_timeout)
+            fault, silent, follow = peer_fault(self.side, peers, self.gains.partner_timeout)
             if fault:
                 stop_partner = silent and not self._partner_stopped
                 self._partner_stopped |= silent
-                sup.halt(t, fault)
+                sup.halt(t, fault, follow and self.partner_arm is not None)
                 if not sup.active:
                     return self._zero(t, stop_partner)
+            if peers.partner_q is not None and self.partner_arm is not None:
+                T_o, J_o = self.partner_arm.fk_jacobian(peers.partner_q)
+                qd_o = np.zeros(6) if peers.partner_qd is None else peers.partner_qd
+                self._follow = (T_o, J_o @ qd_o)
         ref, f_pd = sup.setpoint(t)
+        run = sup.run
+        if run is not None and run.follow and self._follow is not None:
+            ref = self._following(ref)
         T_m, J = self.arm.fk_jacobian(q)
         if not sup.check_start(T_m, ref) or not self._check_rest(filtered):
             return self._zero(t, stop_partner)
@@ -299,6 +316,21 @@ class AdmittanceController:
                            friction_ratio=ratio, slip_detected=slip)
         self._qd_last = qd
         return Command(qd, sup.state, sup.reason, diag, stop_partner)
+
+    def _following(self, ref: PalmSample) -> PalmSample:
+        """The setpoint ``ref`` moved onto the other palm's measured motion: this palm's setpoint held where it
+        was, relative to the other palm, when following began (the grasp is rigid while the box is held; the
+        setpoint does not jump), with the other palm's twist carried over."""
+        T_o, xi_o = self._follow
+        R_o = T_o[:3, :3]
+        if self._grasp is None:
+            self._grasp = (R_o.T @ (ref.p - T_o[:3, 3]), R_o.T @ ref.R)
+        p_rel, R_rel = self._grasp
+        arm = R_o @ p_rel
+        w = xi_o[3:]
+        z = np.zeros(3)
+        return dataclasses.replace(ref, p=T_o[:3, 3] + arm, R=R_o @ R_rel, v=xi_o[:3] + np.cross(w, arm), w=w,
+                                   a=z, wd=z, R_other=R_o)
 
     def _check_rest(self, filtered: dict[str, np.ndarray]) -> bool:
         """At the first pre-squeeze step: each sensor's mean reading at rest against the expected palm load (0,
@@ -338,10 +370,13 @@ class AdmittanceController:
         return True
 
     def _zero(self, t: float, stop_partner: bool = False) -> Command:
-        """Zero velocity, or the braking ramp of the last command after a fault while moving."""
+        """Zero velocity, or the blind halt along the plan after a fault while moving (:meth:`abort`)."""
         qd = np.zeros(6)
-        if self._brake is not None:
-            t0, qd0 = self._brake
-            qd = qd0 * max(0.0, 1.0 - (t - t0) / self.gains.halt_time)
+        run = self.supervisor.run
+        if self._brake is not None and run is not None:
+            t0, tau0 = self._brake
+            T = self.gains.halt_time
+            u = min(max(t - t0, 0.0), T)
+            qd = run.ref.qd[run.ref.index(tau0 + u - 0.5 * u * u / T)] * (1.0 - u / T)
         self._qd_last = qd
         return Command(qd, self.supervisor.state, self.supervisor.reason, None, stop_partner)

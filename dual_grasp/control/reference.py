@@ -114,6 +114,7 @@ class PlanReference:
         self.a = own.twist_dot[:, :3].copy()
         self.wd = own.twist_dot[:, 3:].copy()
         self.R_other = oth.T[:, :3, :3].copy()
+        self.qd = np.asarray(smp.qd_left if side == "left" else smp.qd_right, dtype=float)
         self.r_BEl = R @ scene.r_BE("left")
         self.r_BEr = R @ scene.r_BE("right")
 
@@ -150,9 +151,13 @@ class PlanReference:
             sdd=c0 * self.sdd[i] + c1 * self.sdd[j],
         )
 
+    def index(self, tau: float) -> int:
+        """The sample nearest plan time ``tau`` (s), clamped to the plan."""
+        return min(max(int(round(tau / self.h)), 0), self.n - 1)
+
     def theta_at(self, tau: float) -> np.ndarray:
         """Object XYZ Euler angles θ (3,) rad at plan time ``tau`` (nearest sample)."""
-        return self.theta[min(max(int(round(tau / self.h)), 0), self.n - 1)]
+        return self.theta[self.index(tau)]
 
     def tau_of_s(self, s: float) -> float:
         """Plan time (s from the first sample) at which the plan reaches path parameter ``s``."""

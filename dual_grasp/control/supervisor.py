@@ -72,6 +72,8 @@ class Peers:
     partner_state : the other controller's last state (None: none received yet).
     partner_reason : why its state last changed.
     partner_age : s since its last state was received (inf: never).
+    partner_q, partner_qd : (6,) rad, rad/s, the other arm's newest fresh joint state (None: none or stale),
+        which a fail-safe stop follows when the other arm is not commanded by its controller.
     """
 
     program_running: tuple[bool, bool] = (True, True)
@@ -79,9 +81,11 @@ class Peers:
     partner_state: State | None = None
     partner_reason: str = ""
     partner_age: float = 0.0
+    partner_q: np.ndarray | None = None
+    partner_qd: np.ndarray | None = None
 
 
-def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bool]:
+def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bool, bool]:
     """Why the grasp must halt because of the robots or the other controller ("" if it need not).
 
     Parameters
@@ -92,24 +96,27 @@ def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bo
 
     Returns
     -------
-    (reason, partner_silent): partner_silent is True when the other controller is silent (its process
-    died: its arm keeps the last command and must be stopped through its driver).
+    (reason, partner_silent, follow): partner_silent is True when the other controller is silent (its process
+    died: its arm keeps the last command and must be stopped through its driver); follow is True when the
+    other arm is not moved by its controller along the plan (its program stopped, its controller silent or
+    aborted): this arm then follows the other palm's measured motion instead of the plan.
     """
     other = "right" if side == "left" else "left"
     for arm, running, scale in zip(("left", "right"), peers.program_running, peers.speed_scaling, strict=True):
         if not running:
-            return f"{arm} robot program not running (protective stop, dashboard stop or hand_back_control)", False
+            return (f"{arm} robot program not running (protective stop, dashboard stop or hand_back_control)",
+                    False, arm == other)
         if not scale >= 1.0 - 1e-6:
-            return f"{arm} speed scaling {scale * 100:.0f} % < 100 % (set the speed slider to 100 %)", False
+            return f"{arm} speed scaling {scale * 100:.0f} % < 100 % (set the speed slider to 100 %)", False, False
     if not peers.partner_age <= partner_timeout:
         silent = "no state received" if math.isinf(peers.partner_age) else \
             f"silent for {peers.partner_age * 1e3:.0f} ms (limit {partner_timeout * 1e3:.0f} ms)"
-        return f"{other} controller {silent}: its arm is stopped through its driver", True
+        return f"{other} controller {silent}: its arm is stopped through its driver", True, True
     if peers.partner_state == State.ABORTED:
-        return f"{other} controller aborted ({peers.partner_reason})", False
+        return f"{other} controller aborted ({peers.partner_reason})", False, True
     if is_fail_safe(peers.partner_reason):
-        return f"{other} controller halting ({peers.partner_reason.split(': ', 1)[1]})", False
-    return "", False
+        return f"{other} controller halting ({peers.partner_reason.split(': ', 1)[1]})", False, False
+    return "", False, False
 
 
 def frame_fault(side: str, frame_id: str, expected: str) -> str:
@@ -205,6 +212,7 @@ class Run:
     f_last : N, the last desired internal force.
     t_crush, f_safe : crushing was detected at t_crush; the squeeze eases to f_safe (N).
     t_halt, tau_halt, halt_reason : a fail-safe stop started at t_halt from plan time tau_halt, and why.
+    follow : the fail-safe stop follows the other palm's measured motion (it is not moved along the plan).
     """
 
     ref: PlanReference
@@ -226,6 +234,7 @@ class Run:
     t_halt: float = math.inf
     tau_halt: float = 0.0
     halt_reason: str = ""
+    follow: bool = False
 
 
 class Supervisor:
@@ -301,15 +310,18 @@ class Supervisor:
         """True during a fail-safe stop (:meth:`halt`)."""
         return self.state == State.STOPPING and self.run is not None and self.run.t_halt < math.inf
 
-    def halt(self, t: float, reason: str) -> None:
+    def halt(self, t: float, reason: str, follow: bool = False) -> None:
         """Fail-safe stop at time t (s): the plan clock slows linearly to rest within ``halt_time``.
 
         τ̇ = λ = 1 − (t − t_halt)/halt_time: every joint's planned velocity falls linearly, as a UR protective
         stop brakes the other arm, along the plan's path and with its squeeze; then HOLDING at rest. Outside
         EXECUTING/STOPPING: in the pre-squeeze (the box on its support) it aborts at once; HOLDING and RELEASING
-        are at rest and go on. A halt in progress is not restarted.
+        are at rest and go on. A halt in progress is not restarted, but it turns to following the other palm
+        (``follow``: the controller then tracks the other palm's measured pose in the plan's grasp) once asked.
         """
         run = self.run
+        if run is not None and follow and self.state in (State.STOPPING, State.HOLDING) and not run.follow:
+            run.follow = True
         if self.halting or self.state in (State.ABORTED, State.IDLE, State.HOLDING, State.RELEASING) or run is None:
             return
         if self.state not in MOVING:
@@ -318,6 +330,7 @@ class Supervisor:
         run.t_halt = t
         run.tau_halt = run.tau
         run.halt_reason = reason
+        run.follow = follow
         self._set(State.STOPPING, HALT + reason)
 
     # ----------------------------------------------------------------- per step

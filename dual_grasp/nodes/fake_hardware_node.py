@@ -310,7 +310,7 @@ class FakeHardwareNode(Node):
                 elif f.kind == "program_stop":
                     arm.dashboard_stop()
         self._s_prev = s_plan
-        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD) for s in SIDES}
+        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD, self.sim.joint_angles(s)) for s in SIDES}
         r = self.sim.step(qd["left"], qd["right"])
         for side, arm in self.arms.items():
             if arm.check_safety(r.wrench[side][:3], r.qd[side]):

@@ -168,6 +168,10 @@ class Simulator:
         return Readings(t=self.t, q=q, qd=qd, wrench=wrench, object_pose=self.object_pose(), contact_wrench=cw,
                         contact_point=cp)
 
+    def joint_angles(self, side: str) -> np.ndarray:
+        """(6,) rad, the current joint angles of one arm."""
+        return self.data.qpos[self._qadr[side]].copy()
+
     def object_pose(self) -> np.ndarray:
         """(4, 4) ground-truth pose of F_b in F_0."""
         return _pose(self.data.xmat[self._box_body], self.data.xpos[self._box_body])

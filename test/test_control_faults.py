@@ -59,18 +59,20 @@ def test_lowpass_noise_and_delay():
     assert k63 * DT == pytest.approx(1 / (2 * math.pi * 40.0), abs=DT)
 
 
-@pytest.mark.parametrize(("peers", "words"), [
-    (Peers(program_running=(False, True)), "left robot program not running"),
-    (Peers(speed_scaling=(1.0, 0.5)), "right speed scaling 50 %"),
-    (Peers(partner_state=State.ABORTED, partner_reason="x"), "right controller aborted (x)"),
-    (Peers(partner_state=State.STOPPING, partner_reason=HALT + "y"), "right controller halting (y)"),
-    (Peers(partner_age=0.06), "right controller silent for 60 ms"),
+@pytest.mark.parametrize(("peers", "words", "follow"), [
+    (Peers(program_running=(False, True)), "left robot program not running", False),
+    (Peers(program_running=(True, False)), "right robot program not running", True),
+    (Peers(speed_scaling=(1.0, 0.5)), "right speed scaling 50 %", False),
+    (Peers(partner_state=State.ABORTED, partner_reason="x"), "right controller aborted (x)", True),
+    (Peers(partner_state=State.STOPPING, partner_reason=HALT + "y"), "right controller halting (y)", False),
+    (Peers(partner_age=0.06), "right controller silent for 60 ms", True),
 ])
-def test_peer_faults_name_the_arm(peers, words):
-    reason, silent = peer_fault("left", peers, 0.05)
+def test_peer_faults_name_the_arm_and_say_whom_to_follow(peers, words, follow):
+    reason, silent, follows = peer_fault("left", peers, 0.05)
     assert words in reason
     assert silent == ("silent" in words)
-    assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.049), 0.05) == ("", False)
+    assert follows == follow, "the other palm is followed only when its controller does not move it"
+    assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.049), 0.05) == ("", False, False)
 
 
 def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):

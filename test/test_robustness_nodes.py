@@ -185,8 +185,9 @@ class ControllerRig:
     """One admittance_node (left) and a probe publishing plans, joint states and both wrenches."""
 
     def __init__(self, params: list[Parameter]) -> None:
-        self.ctrl = AdmittanceNode([Parameter("side", value="left"), Parameter("state_decimation", value=1), *params],
-                                   name="admittance_left")  # a state message per step: each step is checked
+        # a state message per step: each step is checked; one controller alone: no partner to supervise
+        self.ctrl = AdmittanceNode([Parameter("side", value="left"), Parameter("state_decimation", value=1),
+                                    Parameter("supervise", value=False), *params], name="admittance_left")
         self.probe = Node("robustness_probe")
         self.states: list[AdmittanceState] = []
         self.probe.create_subscription(AdmittanceState, "/left/admittance/state", self.states.append, 10)
@@ -212,6 +213,7 @@ class ControllerRig:
         for side in SIDES:
             w = WrenchStamped()
             w.header.stamp = _stamp(t)
+            w.header.frame_id = f"{side}_tool0_controller"  # what a UR driver >= 3.8.0 publishes
             w.wrench.force.z = -30.0
             if side == "left" and wrench_left is not None:
                 w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = map(float, wrench_left[:3])

@@ -59,7 +59,7 @@ from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
-from dual_grasp.sim.driver import fidelity_profile
+from dual_grasp.sim.driver import fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
 
 if TYPE_CHECKING:
@@ -97,8 +97,10 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
         # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
         # silence watchdog is for separate processes: the lockstep simulator waits for them, and in one
         # process the demo pauses the simulator to close the recording
+        # the wrench frame_id the fake hardware's profile declares (the controllers' frame check)
         **{f"admittance_{side}": {"side": side, "scene_file": scene, "trigger": "joint_states",
-                                  "watchdog": opts.realtime and opts.processes, "state_decimation": STATE_DECIMATION}
+                                  "watchdog": opts.realtime and opts.processes, "state_decimation": STATE_DECIMATION,
+                                  "wrench_frame": wrench_frame(opts.fidelity, side).removeprefix(f"{side}_")}
            for side in SIDES},
         "recorder": {"output": str(bag.resolve()), "use_sim_time": lockstep},
     }

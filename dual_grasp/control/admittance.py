@@ -152,6 +152,7 @@ class AdmittanceController:
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_stopped = False
+        self._judge_rest = True
         self.notes: list[str] = []  # warnings for the caller to log (software tare), oldest first
         if plan is not None:
             self.load_plan(plan, t_start)
@@ -183,6 +184,9 @@ class AdmittanceController:
 
         Precomputes both palm trajectories (the expensive part) so that steps only interpolate.
         """
+        # the readings at rest are judged only for a grasp that starts open (nothing loaded, or released): after an
+        # abort, or with a plan replacing a running one, the palms may hold the box and the sensors read its squeeze
+        self._judge_rest = self.supervisor.state == State.IDLE
         self.supervisor.load(plan, t_start)
         self.law.reset()
         self._t_prev = None
@@ -336,9 +340,10 @@ class AdmittanceController:
         """At the first pre-squeeze step: each sensor's mean reading at rest against the expected palm load (0,
         zeroed at rest in this pose). Farther than ``rest_limit``: abort naming the arm; farther than
         ``tare_tolerance`` (zero_ftsensor missing or failed): tare from that mean, with a note. Returns False
-        if it aborted. No readings at rest (a controller stepped from the pre-squeeze on): nothing to judge."""
+        if it aborted. No readings at rest (a controller stepped from the pre-squeeze on), or a plan loaded while
+        not IDLE (the palms may hold the box): nothing to judge."""
         run = self.supervisor.run
-        if run is None or run.rest_checked or self.supervisor.state != State.PRESQUEEZE:
+        if run is None or run.rest_checked or self.supervisor.state != State.PRESQUEEZE or not self._judge_rest:
             return True
         run.rest_checked = True
         g = self.gains

@@ -59,10 +59,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
-from dual_grasp.control import AdmittanceController, State, load_gains
+from dual_grasp.control import AdmittanceController, Peers, State, load_gains
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.plan import Plan
@@ -71,11 +71,14 @@ from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.interfaces import (
+    LATCHED_QOS,
     PLAN_QOS,
     PLAN_TOPIC,
     command_topic,
     driver_service,
     joint_states_topic,
+    program_running_topic,
+    speed_scaling_topic,
     state_topic,
     wrench_topic,
 )
@@ -101,6 +104,10 @@ PARAMS = (
               choices=(1.0, -1.0)),
     NodeParam("state_decimation", 5, "publish AdmittanceState every N-th step (and on every state change)",
               low=1, high=500),
+    NodeParam("wrench_frame", "tool0_controller", "frame_id each wrench must carry after its arm's '<side>_' "
+              "(UR driver >= 3.8.0: tool0_controller; the ideal fake hardware: palm)"),
+    NodeParam("supervise", True, "watch both drivers' robot_program_running and speed_scaling and the other "
+              "controller's state; a fault stops both arms keeping the squeeze"),
 )
 
 
@@ -121,9 +128,24 @@ class AdmittanceNode(Node):
         self._decimation = int(v["state_decimation"])
         scene_file, gains_file, watchdog = str(v["scene_file"]), str(v["gains_file"]), bool(v["watchdog"])
         self.side = side
-        scene = load_scene(scene_file or None)
-        self.ctrl = AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)),
-                                         load_gains(gains_file or None))
+        self.other = "right" if side == "left" else "left"
+        self.pub_cmd = self.create_publisher(Float64MultiArray, command_topic(side), 10)
+        try:
+            scene = load_scene(scene_file or None)
+            self.ctrl = AdmittanceController(side, scene, Arm.from_setup(scene.robot(side)),
+                                             load_gains(gains_file or None),
+                                             partner_arm=Arm.from_setup(scene.robot(self.other)))
+        except Exception:  # a rejected file after the command publisher exists: the arm gets zero velocity first
+            self._publish_zero()
+            raise
+        self._frames = {s: f"{s}_{v['wrench_frame']}" for s in SIDES}
+        self._frame_bytes = {s: self._frames[s].encode() + b"\0" for s in SIDES}
+        self._supervise = bool(v["supervise"])
+        self._running = dict.fromkeys(SIDES, True)  # robot_program_running; True until a driver says otherwise
+        self._scaling = dict.fromkeys(SIDES, 1.0)
+        self._partner: tuple[State, str, float] | None = None  # the other controller's state, reason, stamp (s)
+        self._partner_q: tuple[np.ndarray, float] | None = None  # the other arm's newest joint angles, stamp
+        self._partner_qd: np.ndarray | None = None
         self.dt = 1.0 / rate
         self._names = joint_names(side)
         self._index: tuple[tuple[str, ...], list[int] | None] = ((), None)  # names of the last message -> ours
@@ -135,12 +157,23 @@ class AdmittanceNode(Node):
         self._wrench = {s: np.full(6, np.nan) for s in SIDES}
         self._t_w = {s: -np.inf for s in SIDES}
         self._t_stepped = -np.inf
+        self._t_last, self._wall_last = -math.inf, -math.inf  # the last step's time and its steady time (s)
         self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
         self._t_watch = -math.inf
         self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
-        self.pub_cmd = self.create_publisher(Float64MultiArray, command_topic(side), 10)
         self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
         self._zero = self.create_client(Trigger, driver_service(side, "zero_ftsensor"))
+        self._stop_clients = [self.create_client(Trigger, driver_service(self.other, name))
+                              for name in ("hand_back_control", "stop")]
+        if self._supervise:
+            for s in SIDES:
+                self.create_subscription(Bool, program_running_topic(s),
+                                         lambda m, s=s: self._running.__setitem__(s, bool(m.data)), LATCHED_QOS)
+                self.create_subscription(Float64, speed_scaling_topic(s),
+                                         lambda m, s=s: self._scaling.__setitem__(s, float(m.data)), 10)
+            self.create_subscription(AdmittanceState, state_topic(self.other), self._on_partner_state, 10)
+            self.create_subscription(JointState, joint_states_topic(self.other), self._on_partner_joints,
+                                     qos_profile_sensor_data, raw=True)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
         self.create_subscription(JointState, joint_states_topic(side), self._on_joints, qos_profile_sensor_data,
                                  raw=True)
@@ -206,14 +239,56 @@ class AdmittanceNode(Node):
 
         self._zero.call_async(Trigger.Request()).add_done_callback(answered)
 
+    def _publish_zero(self) -> None:
+        for _ in range(3):  # reliable, but a late joiner or a full queue must not keep the last velocity
+            self.pub_cmd.publish(cdr.encode_float64_array([0.0] * 6))
+
     def stop_robot(self, _executor: object = None) -> None:
         """Zero velocity to this arm (every exit path of the node): the UR forward velocity controller holds the
         last command it got, so a process that ends without this leaves the arm moving."""
         if self.ctrl.active:
             self.ctrl.abort("node shutting down")
-        for _ in range(3):  # reliable, but a late joiner or a full queue must not keep the last velocity
-            self.pub_cmd.publish(cdr.encode_float64_array([0.0] * 6))
+        self._publish_zero()
         self.get_logger().info("zero velocity commanded (node shutting down)")
+
+    def _on_partner_state(self, msg: AdmittanceState) -> None:
+        self._partner = (State(msg.state), msg.reason, _seconds(msg.header.stamp))
+
+    def _on_partner_joints(self, data: bytes) -> None:
+        """The other arm's joint angles, and their rate from the previous ones (a fail-safe stop follows them)."""
+        try:
+            t_ns, names, pos = cdr.decode_joint_state(data)
+            q = np.array([pos[names.index(n)] for n in joint_names(self.other)])
+        except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+            return
+        t = t_ns * 1e-9
+        if self._partner_q is not None and t > self._partner_q[1]:
+            self._partner_qd = (q - self._partner_q[0]) / (t - self._partner_q[1])
+        self._partner_q = (q, t)
+
+    def _peers(self, t: float) -> Peers | None:
+        """What the controller knows at time t (s) of both drivers and of the other controller."""
+        if not self._supervise:
+            return None
+        partner = self._partner
+        fresh = self._partner_q is not None and t - self._partner_q[1] <= self.ctrl.gains.stale_timeout
+        return Peers(program_running=(self._running["left"], self._running["right"]),
+                     speed_scaling=(self._scaling["left"], self._scaling["right"]),
+                     partner_state=None if partner is None else partner[0],
+                     partner_reason="" if partner is None else partner[1],
+                     partner_age=math.inf if partner is None else t - partner[2],
+                     partner_q=self._partner_q[0] if fresh else None, partner_qd=self._partner_qd if fresh else None)
+
+    def _stop_partner(self) -> None:
+        """The other controller is silent (its process died): its arm keeps its last command, so stop it through
+        its driver, hand_back_control first, the dashboard's stop if that is not served."""
+        for client in self._stop_clients:
+            if client.service_is_ready():
+                client.call_async(Trigger.Request())
+                self.get_logger().error(f"{self.other} controller silent: called {client.srv_name} to stop its arm")
+                return
+        self.get_logger().error(f"{self.other} controller silent and neither {self._stop_clients[0].srv_name} nor "
+                                f"{self._stop_clients[1].srv_name} is served: stop the {self.other} arm by hand")
 
     def _on_joints(self, data: bytes) -> None:
         try:
@@ -238,6 +313,12 @@ class AdmittanceNode(Node):
             self._wrench[side] = self.wrench_sign * np.array(w)
         except (ValueError, struct.error):
             t_ns, self._wrench[side] = 0, np.full(6, np.nan)
+        expected = self._frame_bytes[side]  # header.frame_id: u32 length (with the NUL) at byte 12, then the text
+        if data[16:16 + len(expected)] != expected or data[12:16] != struct.pack("<I", len(expected)):
+            n = struct.unpack_from("<I", data, 12)[0] if len(data) >= 16 else 0
+            frame = data[16:16 + max(n - 1, 0)].decode(errors="replace")
+            self.ctrl.check_frame(side, frame, self._frames[side],
+                                  self._t_last if math.isfinite(self._t_last) else None)
         self._rx[f"{side} wrench"] = time.monotonic()
         self._t_w[side] = t_ns * 1e-9 if self._step_on_joints else self._now()
         if self._step_on_joints:  # a step that waited for this wrench
@@ -264,24 +345,34 @@ class AdmittanceNode(Node):
         now = time.monotonic()
         on_time = now - self._t_watch <= 2 * WATCHDOG_PERIOD
         self._t_watch = now
+        # on the readings' clock: the last step's time + the steady time since (a step has run whenever the
+        # controller is active or braking, so both are finite)
+        t = self._t_last + now - self._wall_last
+        if self.ctrl.state == State.ABORTED and self.ctrl.braking(t) and now - self._wall_last > WATCHDOG_PERIOD:
+            self._on_timer(t)  # no steps (own arm's joint states silent): the blind halt's commands come from here
+            return
         if not on_time or not self.ctrl.active:
             return
         name, t_rx = min(self._rx.items(), key=lambda kv: kv[1])
         silence = now - t_rx
         limit = self.ctrl.gains.stale_timeout
         if silence > limit:
-            self.ctrl.abort(f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)")
-            # on the readings' clock: the last step's stamp + the time since the newest reading (active means
-            # a step has run, on all three streams, so both are finite)
-            self._on_timer(self._t_stepped + now - max(self._rx.values()))  # zero velocity, ABORTED published
+            self.ctrl.abort(f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)", t)
+            self._on_timer(t)  # the blind halt starts, ABORTED published
 
     def _on_timer(self, t: float | None = None) -> None:
         t = self._now() if t is None else t
+        self._t_last, self._wall_last = t, time.monotonic()
         if self._pending is not None:
             self._take_plan(t)
         q = self._q if self._q is not None else np.full(6, np.nan)
         cmd = self.ctrl.step(t, q, self._wrench["left"], self._wrench["right"], None,
-                             (self._t_q, self._t_w["left"], self._t_w["right"]))
+                             (self._t_q, self._t_w["left"], self._t_w["right"]), self._peers(t))
+        if cmd.stop_partner:
+            self._stop_partner()
+        for note in self.ctrl.notes:
+            self.get_logger().warning(note)
+        self.ctrl.notes.clear()
         qd = cmd.qd.tolist()
         self.pub_cmd.publish(cdr.encode_float64_array(qd))
         self.commands_published += 1

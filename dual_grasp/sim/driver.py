@@ -269,7 +269,7 @@ def wrench_frame(profile: str, side: str) -> str:
 _STREAM_CLOCK, _STREAM_SENSOR, _STREAM_STATE = 0, 1, 2
 _BLOCK = 4096  # cycles of clock jitter drawn at once, so stamps(k) is a pure function of k
 _EPS_T = 1e-9  # s; activation times this close to a step boundary fall on it (sim time is a float sum)
-HOLD_GAIN = 20.0  # 1/s, position loop of a stopped arm holding its angles (assumption: a UR at standstill holds)
+HOLD_GAIN = 20.0  # 1/s, tracking of the integrated joint-position setpoint (assumption: speedj is position-exact)
 
 
 class DriverArm:
@@ -365,7 +365,7 @@ class DriverArm:
                                and p.speed_scaling == 1.0)
         self._unlimited = p.tcp_force_limit == INF and p.joint_speed_factor == INF
         self._brake: tuple[float | None, np.ndarray] | None = None  # (start time, velocity at the stop)
-        self._hold: np.ndarray | None = None  # joint angles a stopped arm holds
+        self._q_ref: np.ndarray | None = None  # joint-position setpoint: the integral of the applied velocity
         self._reason = ""
 
     # ------------------------------------------------------------------------------------- properties
@@ -485,20 +485,26 @@ class DriverArm:
     def applied_qd(self, t: float, dt: float, q: np.ndarray | None = None) -> np.ndarray:
         """The joint velocity (6,) rad/s to apply over the physics step [t, t + dt]: its value at t + dt.
 
-        ``q`` (6,) rad, the measured joint angles: a stopped arm (program not running, braked to rest) holds
-        the angles it stopped at (``HOLD_GAIN``), as the robot's position-controlled standstill or brakes do;
-        without ``q`` it commands zero velocity, and a velocity-servoed simulated arm under load creeps.
+        ``q`` (6,) rad, the measured joint angles at t: the robot executes velocities by integrating them to
+        joint-position setpoints (speedj), so a load does not make it creep: the integral of the applied
+        velocity is tracked with ``HOLD_GAIN``, and a stopped arm holds the angles it stopped at. Without ``q``
+        (or on a profile with a perfect command path) the velocity is applied as it is, and a velocity-servoed
+        simulated arm under load creeps.
         """
+        v = self._velocity(t, dt)
+        if q is None or self._exact_command:
+            return v
+        q = np.asarray(q, dtype=float)
+        if self._q_ref is None:
+            self._q_ref = q.copy()
+        out = v + HOLD_GAIN * (self._q_ref - q)
+        self._q_ref = self._q_ref + v * dt
+        return out
+
+    def _velocity(self, t: float, dt: float) -> np.ndarray:
+        """The joint velocity the command path (or a stop's braking) gives over [t, t + dt]."""
         if self._brake is not None:
-            self._hold = None
             return self._braking(t, dt)
-        if not self._running and q is not None:
-            q = np.asarray(q, dtype=float)
-            if self._hold is None:
-                self._hold = q.copy()
-            self._v = HOLD_GAIN * (self._hold - q)
-            self._v_sp = self._v.copy()
-            return self._v.copy()
         if self._exact_command and self._running:  # the latest command, at once
             if self._pending:
                 self._target = self._pending[-1][1]
@@ -577,7 +583,6 @@ class DriverArm:
         self._pstop = False
         self._reason = ""
         self._target = np.zeros(6)
-        self._hold = None
         return True
 
     def protective_stop(self, reason: str) -> None:

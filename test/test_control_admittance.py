@@ -142,7 +142,6 @@ def test_faults_abort_braking_to_zero_velocity_until_a_new_plan(scene, gains, pl
     q = _q0(plan, "left")
     cmd = c.step(0.0, q, ZERO, ZERO, DT, stamps=(0.0, 0.0, 0.0))
     assert cmd.state == State.EXECUTING
-    last = cmd.qd
     t = 0.010
     stamps, wl, qq = (t, t, t), ZERO, q
     if fault == "stale_wrench":
@@ -154,12 +153,16 @@ def test_faults_abort_braking_to_zero_velocity_until_a_new_plan(scene, gains, pl
     else:
         qq = q.copy()
         qq[2] = np.nan
+    tau = c.supervisor.run.tau
     cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
     assert cmd.state == State.ABORTED and cmd.reason
-    np.testing.assert_allclose(cmd.qd, last, err_msg="the last command, then a linear ramp to rest")
-    half = c.step(t + gains.halt_time / 2, q, ZERO, ZERO, DT, stamps=(t + gains.halt_time / 2,) * 3)
+    ref = c.ref
+    np.testing.assert_allclose(cmd.qd, ref.qd[ref.index(tau)], err_msg="blind halt: the plan's joint velocities")
+    T = gains.halt_time
+    half = c.step(t + T / 2, q, ZERO, ZERO, DT, stamps=(t + T / 2,) * 3)
     assert half.state == State.ABORTED, "a fault latches"
-    np.testing.assert_allclose(half.qd, 0.5 * last, atol=1e-12)
+    # λ = 1/2, τ advanced by ∫λ = 3T/8
+    np.testing.assert_allclose(half.qd, 0.5 * ref.qd[ref.index(tau + 3 * T / 8)], atol=1e-12)
     t += gains.halt_time
     cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t,) * 3)
     assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest after halt_time"

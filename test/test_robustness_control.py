@@ -69,7 +69,7 @@ def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_pla
     for _ in range(100):
         cmd = d.step(30.0)
     assert cmd.state == State.EXECUTING
-    last = cmd.qd
+    ref, tau = d.ctrl.ref, d.ctrl.supervisor.run.tau
     t = d.t + DT
     q, w, stamps = d.q(), _wrench(30.0), (t, t, t)
     if fault == "stale joint state":
@@ -82,8 +82,8 @@ def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_pla
         q = q.copy()
         q[0] = np.nan
     cmd = d.ctrl.step(t, q, w, _wrench(30.0), DT, stamps=stamps)
-    # moving: the last command ramps linearly to rest within halt_time (a protective stop's braking)
-    assert cmd.state == State.ABORTED and np.allclose(cmd.qd, last) and cmd.reason
+    # moving: a blind halt along the plan, its joint velocities ramped linearly to rest within halt_time
+    assert cmd.state == State.ABORTED and np.allclose(cmd.qd, ref.qd[ref.index(tau)]) and cmd.reason
     assert ("ms old (limit 20 ms)" if fault.startswith("stale") else "NaN or inf") in cmd.reason
     # 19 ms old is still fresh: the bound is 20 ms
     ok = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)

@@ -276,6 +276,8 @@ class AdmittanceController:
             return self._zero(t)
         stop_partner = False
         if peers is not None:
+            if peers.partner_state is None and sup.run is not None:  # none yet: counted from the pre-squeeze start
+                peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
             fault, silent, follow = peer_fault(self.side, peers, self.gains.partner_timeout)
             if fault:
                 stop_partner = silent and not self._partner_stopped

@@ -25,7 +25,8 @@ ft_cutoff: 40.0                   # Hz, first-order low-pass on both F/T reading
                                   #   its 4 ms delay adds to the driver's 4 ms latency + 10 ms lag (docs/control.md)
 halt_time: 0.3                    # s, fail-safe stop (partner or robot fault): the plan clock ramps linearly to
                                   #   rest in this, as a UR protective stop brakes (stop_time of the fake hardware)
-partner_timeout: 0.05             # s, the other controller's AdmittanceState (100 Hz) silent this long is a fault
+partner_timeout: 0.02             # s, the other controller silent this long (its 500 Hz commands and its state) is
+                                  #   a fault: its arm keeps the last command (20 ms: 0.7 mm slip, 50 ms: 24 mm)
 tare_tolerance: 1.0               # N, F/T force at rest after zero_ftsensor farther than this from the expected
                                   #   palm load (0: zeroed at rest) -> tared in software from the rest mean
 rest_limit: 12.0                  # N, ... farther than this -> the pre-squeeze is refused (payload, TCP, sensor)

@@ -65,14 +65,14 @@ def test_lowpass_noise_and_delay():
     (Peers(speed_scaling=(1.0, 0.5)), "right speed scaling 50 %", False),
     (Peers(partner_state=State.ABORTED, partner_reason="x"), "right controller aborted (x)", True),
     (Peers(partner_state=State.STOPPING, partner_reason=HALT + "y"), "right controller halting (y)", False),
-    (Peers(partner_age=0.06), "right controller silent for 60 ms", True),
+    (Peers(partner_age=0.03), "right controller silent for 30 ms", True),
 ])
 def test_peer_faults_name_the_arm_and_say_whom_to_follow(peers, words, follow):
-    reason, silent, follows = peer_fault("left", peers, 0.05)
+    reason, silent, follows = peer_fault("left", peers, 0.02)
     assert words in reason
     assert silent == ("silent" in words)
     assert follows == follow, "the other palm is followed only when its controller does not move it"
-    assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.049), 0.05) == ("", False, False)
+    assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.019), 0.02) == ("", False, False)
 
 
 def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):
@@ -103,7 +103,7 @@ def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):
 def test_silent_partner_is_stopped_once(scene, plan):
     c = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)
     c.step(0.0, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
-    silent = Peers(partner_state=State.EXECUTING, partner_age=0.06)
+    silent = Peers(partner_state=State.EXECUTING, partner_age=0.03)
     first = c.step(DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
     again = c.step(2 * DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
     assert first.stop_partner and not again.stop_partner and first.state == State.STOPPING

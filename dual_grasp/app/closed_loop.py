@@ -219,8 +219,12 @@ def run_closed_loop(
         s_prev = tk - t_start
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
-            if side not in killed:
-                c = ctrl[side]
+            c = ctrl[side]
+            # as admittance_node: a step only on fresh readings of all three streams; a stream that is late keeps
+            # the last command on the arm until it is stale_timeout old (the watchdog: then the step aborts)
+            ages = [tk - seen[sd][2] for sd in (side, *SIDES)]
+            waiting = max(ages) > 0.0 and max(ages) <= gains.stale_timeout and c.state != State.ABORTED
+            if side not in killed and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
                 partner = last[other]

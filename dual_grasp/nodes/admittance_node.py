@@ -144,6 +144,7 @@ class AdmittanceNode(Node):
         self._running = dict.fromkeys(SIDES, True)  # robot_program_running; True until a driver says otherwise
         self._scaling = dict.fromkeys(SIDES, 1.0)
         self._partner: tuple[State, str, float] | None = None  # the other controller's state, reason, stamp (s)
+        self._partner_rx = -math.inf  # steady time of its last command or state
         self._partner_q: tuple[np.ndarray, float] | None = None  # the other arm's newest joint angles, stamp
         self._partner_qd: np.ndarray | None = None
         self.dt = 1.0 / rate
@@ -172,6 +173,9 @@ class AdmittanceNode(Node):
                 self.create_subscription(Float64, speed_scaling_topic(s),
                                          lambda m, s=s: self._scaling.__setitem__(s, float(m.data)), 10)
             self.create_subscription(AdmittanceState, state_topic(self.other), self._on_partner_state, 10)
+            # the other controller's commands, every step: its heartbeat (its state comes every state_decimation)
+            self.create_subscription(Float64MultiArray, command_topic(self.other), self._on_partner_command, 10,
+                                     raw=True)
             self.create_subscription(JointState, joint_states_topic(self.other), self._on_partner_joints,
                                      qos_profile_sensor_data, raw=True)
         self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
@@ -253,6 +257,10 @@ class AdmittanceNode(Node):
 
     def _on_partner_state(self, msg: AdmittanceState) -> None:
         self._partner = (State(msg.state), msg.reason, _seconds(msg.header.stamp))
+        self._partner_rx = time.monotonic()
+
+    def _on_partner_command(self, _data: bytes) -> None:
+        self._partner_rx = time.monotonic()
 
     def _on_partner_joints(self, data: bytes) -> None:
         """The other arm's joint angles, and their rate from the previous ones (a fail-safe stop follows them)."""
@@ -271,12 +279,13 @@ class AdmittanceNode(Node):
         if not self._supervise:
             return None
         partner = self._partner
+        age = math.inf if partner is None else min(t - partner[2], time.monotonic() - self._partner_rx)
         fresh = self._partner_q is not None and t - self._partner_q[1] <= self.ctrl.gains.stale_timeout
         return Peers(program_running=(self._running["left"], self._running["right"]),
                      speed_scaling=(self._scaling["left"], self._scaling["right"]),
                      partner_state=None if partner is None else partner[0],
                      partner_reason="" if partner is None else partner[1],
-                     partner_age=math.inf if partner is None else t - partner[2],
+                     partner_age=age,
                      partner_q=self._partner_q[0] if fresh else None, partner_qd=self._partner_qd if fresh else None)
 
     def _stop_partner(self) -> None:

@@ -85,6 +85,7 @@ from dual_grasp.nodes.interfaces import (
 from dual_grasp.nodes.params import NodeParam, declare
 
 WATCHDOG_PERIOD = 0.005  # s, steady clock
+MATCH_WAIT = 1.0  # s a node that fails while starting waits for the driver's command subscription to send zero velocity
 NODE_NAME = "admittance_node"
 # s a plan may take from the pre-squeeze and still be taken: the first reading of a simulator comes one step
 # after it starts its clock, and a plan stamped exactly one pre-squeeze ahead arrives a little later
@@ -136,6 +137,9 @@ class AdmittanceNode(Node):
                                              load_gains(gains_file or None),
                                              partner_arm=Arm.from_setup(scene.robot(self.other)))
         except Exception:  # a rejected file after the command publisher exists: the arm gets zero velocity first
+            end = time.monotonic() + MATCH_WAIT  # a new publisher's messages reach only subscribers matched already
+            while self.pub_cmd.get_subscription_count() == 0 and time.monotonic() < end:
+                time.sleep(0.01)
             self._publish_zero()
             raise
         self._frames = {s: f"{s}_{v['wrench_frame']}" for s in SIDES}

@@ -149,6 +149,7 @@ class AdmittanceNode(Node):
         self._scaling = dict.fromkeys(SIDES, 1.0)
         self._partner: tuple[State, str, float] | None = None  # the other controller's state, reason, stamp (s)
         self._partner_rx = -math.inf  # steady time of its last command or state
+        self._partner_js_rx = -math.inf  # steady time of the other arm's last joint state
         self._partner_q: tuple[np.ndarray, float] | None = None  # the other arm's newest joint angles, stamp
         self._partner_qd: np.ndarray | None = None
         self.dt = 1.0 / rate
@@ -273,6 +274,7 @@ class AdmittanceNode(Node):
             q = np.array([pos[names.index(n)] for n in joint_names(self.other)])
         except (ValueError, IndexError, struct.error, UnicodeDecodeError):
             return
+        self._partner_js_rx = time.monotonic()
         t = t_ns * 1e-9
         if self._partner_q is not None and t > self._partner_q[1]:
             self._partner_qd = (q - self._partner_q[0]) / (t - self._partner_q[1])
@@ -283,7 +285,10 @@ class AdmittanceNode(Node):
         if not self._supervise:
             return None
         partner = self._partner
-        age = math.inf if partner is None else min(t - partner[2], time.monotonic() - self._partner_rx)
+        # the other controller's silence against its own arm's readings, both as received here: it steps on each
+        # joint state of its arm, so readings that come without its commands are its silence; a stalled
+        # simulator, or this process descheduled, delays both alike
+        age = math.inf if partner is None else min(t - partner[2], self._partner_js_rx - self._partner_rx)
         fresh = self._partner_q is not None and t - self._partner_q[1] <= self.ctrl.gains.stale_timeout
         return Peers(program_running=(self._running["left"], self._running["right"]),
                      speed_scaling=(self._scaling["left"], self._scaling["right"]),

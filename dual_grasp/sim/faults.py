@@ -13,10 +13,10 @@ Grammar (one fault per string, the flag repeatable)::
 What each kind does: ``protective_stop`` — the arm's protective stop at T; ``program_stop`` — the
 external-control program stops at T (as ``dashboard_client/stop``); ``stall`` — that arm's joint-state
 and wrench streams stop for DURATION from T; ``kill`` — the demo SIGKILLs that arm's controller at T
-(``--processes`` mode; the ROS-free closed loop stops stepping it); ``sign`` — the arm's wrench reading has its sign flipped from the start;
-``tare_fail`` — ``zero_ftsensor`` answers success=false and leaves the bias; ``frame`` — the arm's
-wrench carries the ``frame_id`` of a driver before 3.8.0 (``<side>_tool0``), as a wrong driver or TCP
-set-up would.
+(``--processes`` mode; the ROS-free closed loop stops stepping it); ``sign`` — the arm's wrench reading
+has its sign flipped from the start; ``tare_fail`` — ``zero_ftsensor`` answers success=false and leaves
+the bias; ``frame`` — the arm's wrench carries the ``frame_id`` of a driver before 3.8.0
+(``<side>_tool0``), as a wrong driver or TCP set-up would.
 """
 
 from __future__ import annotations

@@ -137,7 +137,7 @@ def test_joint_speed_limits_hold_on_every_command(scene, gains, plan):
 
 
 @pytest.mark.parametrize("fault", ["stale_wrench", "stale_q", "nan_wrench", "nan_q"])
-def test_faults_abort_with_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
+def test_faults_abort_braking_to_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
     c = _ctrl("left", scene, gains, plan, t_start=0.0)
     q = _q0(plan, "left")
     cmd = c.step(0.0, q, ZERO, ZERO, DT, stamps=(0.0, 0.0, 0.0))
@@ -153,10 +153,19 @@ def test_faults_abort_with_zero_velocity_until_a_new_plan(scene, gains, plan, fa
     else:
         qq = q.copy()
         qq[2] = np.nan
+    tau = c.supervisor.run.tau
     cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
-    assert cmd.state == State.ABORTED and not np.any(cmd.qd) and cmd.reason
-    cmd = c.step(t + DT, q, ZERO, ZERO, DT, stamps=(t + DT,) * 3)
-    assert cmd.state == State.ABORTED, "a fault latches"
+    assert cmd.state == State.ABORTED and cmd.reason
+    ref = c.ref
+    np.testing.assert_allclose(cmd.qd, ref.qd[ref.index(tau)], err_msg="blind halt: the plan's joint velocities")
+    T = gains.halt_time
+    half = c.step(t + T / 2, q, ZERO, ZERO, DT, stamps=(t + T / 2,) * 3)
+    assert half.state == State.ABORTED, "a fault latches"
+    # λ = 1/2, τ advanced by ∫λ = 3T/8
+    np.testing.assert_allclose(half.qd, 0.5 * ref.qd[ref.index(tau + 3 * T / 8)], atol=1e-12)
+    t += gains.halt_time
+    cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t,) * 3)
+    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest after halt_time"
     c.load_plan(plan, t + 2 * DT)
     cmd = c.step(t + 2 * DT, q, ZERO, ZERO, DT, stamps=(t + 2 * DT,) * 3)
     assert cmd.state == State.EXECUTING, "a new plan re-arms"

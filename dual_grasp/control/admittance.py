@@ -2,36 +2,57 @@
 
 Per step (docs/control.md):
 
-1. the supervisor (:mod:`~dual_grasp.control.supervisor`) advances the phase, checks the inputs and
-   gives the setpoint: desired palm pose/twist of this robot and the desired internal wrench
+1. the supervisor (:mod:`~dual_grasp.control.supervisor`) advances the phase, checks the inputs, the
+   robots and the other controller (:class:`~dual_grasp.control.supervisor.Peers`) and gives the
+   setpoint: desired palm pose/twist of this robot and the desired internal wrench
    h_pd = [f_p·n; 0] (pre-squeeze: ramped f_p(0) at the start pose);
-2. the F/T readings of both palms become the internal wrench h_p = V†·h_{l,r} (eq 9,
-   :mod:`~dual_grasp.control.wrench`);
+2. the F/T readings of both palms, low-passed (:mod:`~dual_grasp.control.filter`) and tared, become
+   the internal wrench h_p = V†·h_{l,r} (eq 9, :mod:`~dual_grasp.control.wrench`); before the pre-squeeze
+   the readings at rest are checked against the expected palm load and tared, during it the measured
+   normal forces must not go the other way (sign);
 3. Δh_p = h_pd − h_p, signed for this robot (the right palm carries −f_p, −t_p, eq 10), rotated
    into the desired palm frame, drives the admittance law (eqs 31-32, :mod:`~dual_grasp.control.law`);
 4. commanded twist plus pose feedback, q̇_c = J(q)⁻¹ξ (eq 34) scaled down uniformly to the hardware
    joint-speed limits;
 5. the measured friction ratio and internal force go back to the supervisor, which stops the path on
    slip and eases the squeeze on crushing.
+
+A fault while the plan moves the arm does not freeze it: the last command ramps linearly to zero within
+``halt_time`` (the partner halts along the plan in the same time), so the box is not wrenched.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from dual_grasp.control.filter import LowPass, RestWindow
 from dual_grasp.control.gains import AdmittanceGains
 from dual_grasp.control.law import AdmittanceLaw, joint_velocities
-from dual_grasp.control.reference import PlanReference
-from dual_grasp.control.supervisor import State, Supervisor, input_fault
+from dual_grasp.control.reference import PalmSample, PlanReference
+from dual_grasp.control.supervisor import (
+    MOVING,
+    LastingCondition,
+    Peers,
+    State,
+    Supervisor,
+    frame_fault,
+    input_fault,
+    peer_fault,
+    rest_fault,
+)
 from dual_grasp.control.wrench import estimate_wrench
 from dual_grasp.model.friction import cone_ratio, sliding_weights
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, Scene
 
-__all__ = ["AdmittanceController", "ArmKinematics", "Command", "Diagnostics", "State"]
+__all__ = ["AdmittanceController", "ArmKinematics", "Command", "Diagnostics", "Peers", "State"]
+
+REST_WINDOW = 0.1  # s of readings at rest before the pre-squeeze that the rest check and the tare average
+SIGN_TIME = 0.01  # s a wrong-way normal force must last to be a sign fault (filtered noise stays below 1 N)
 
 
 class ArmKinematics(Protocol):
@@ -74,12 +95,18 @@ class Diagnostics:
 
 @dataclass(frozen=True)
 class Command:
-    """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics."""
+    """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics.
+
+    ``stop_partner`` is True at the step that found the other controller silent: its arm keeps its last
+    command (a UR forward velocity controller holds it) and must be stopped through its driver
+    (``io_and_status_controller/hand_back_control`` or ``dashboard_client/stop``).
+    """
 
     qd: np.ndarray
     state: State
     reason: str
     diagnostics: Diagnostics | None
+    stop_partner: bool = False
 
 
 class AdmittanceController:
@@ -97,15 +124,18 @@ class AdmittanceController:
     gains : admittance gains and timings (``load_gains()``).
     plan, t_start : optionally a plan to load at once, with the time (s, same clock as ``step``)
         at which s = 0 is executed; the pre-squeeze runs during the ``presqueeze_time`` before it.
+    partner_arm : kinematics of the other robot, for a fail-safe stop that follows the other palm
+        (None: such a stop follows the plan to rest instead).
     """
 
     def __init__(self, side: str, scene: Scene, arm: ArmKinematics, gains: AdmittanceGains,
-                 plan: Plan | None = None, t_start: float = 0.0) -> None:
+                 plan: Plan | None = None, t_start: float = 0.0, partner_arm: ArmKinematics | None = None) -> None:
         if side not in SIDES:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         self.side = side
         self.scene = scene
         self.arm = arm
+        self.partner_arm = partner_arm
         self.gains = gains
         self.sigma = 1.0 if side == "left" else -1.0  # sign of h_p in this palm's wrench (eq 10)
         self.supervisor = Supervisor(side, scene, gains)
@@ -113,6 +143,17 @@ class AdmittanceController:
         self._qd_max = np.asarray(scene.qd_hw_max, dtype=float)
         self._sliding = sliding_weights(scene.mu)
         self._t_prev: float | None = None
+        self._filters = {s: LowPass(gains.ft_cutoff) for s in SIDES}
+        self._rest = {s: RestWindow(REST_WINDOW) for s in SIDES}
+        self.offset = {s: np.zeros(6) for s in SIDES}
+        self._sign = {s: LastingCondition(SIGN_TIME) for s in SIDES}
+        self._qd_last = np.zeros(6)
+        self._brake: tuple[float, float] | None = None  # (start time, plan time then) of a blind halt
+        self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
+        self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
+        self._partner_stopped = False
+        self._judge_rest = True
+        self.notes: list[str] = []  # warnings for the caller to log (software tare), oldest first
         if plan is not None:
             self.load_plan(plan, t_start)
 
@@ -143,9 +184,22 @@ class AdmittanceController:
 
         Precomputes both palm trajectories (the expensive part) so that steps only interpolate.
         """
+        # the readings at rest are judged only for a grasp that starts open (nothing loaded, or released): after an
+        # abort, or with a plan replacing a running one, the palms may hold the box and the sensors read its squeeze
+        self._judge_rest = self.supervisor.state == State.IDLE
         self.supervisor.load(plan, t_start)
         self.law.reset()
         self._t_prev = None
+        for side in SIDES:
+            self._filters[side].reset()
+            self._rest[side] = RestWindow(REST_WINDOW)
+            self.offset[side] = np.zeros(6)
+            self._sign[side] = LastingCondition(SIGN_TIME)
+        self._brake = None
+        self._follow = None
+        self._grasp = None
+        self._qd_last = np.zeros(6)
+        self._partner_stopped = False
 
     def release(self, t: float) -> None:
         """Start opening the grasp at time t: ramp the internal force to 0, then go IDLE."""
@@ -158,13 +212,34 @@ class AdmittanceController:
         """
         self.supervisor.stop(t, reason)
 
-    def abort(self, reason: str) -> None:
-        """Latch ABORTED (zero velocity) until a new plan is loaded."""
+    def abort(self, reason: str, t: float | None = None) -> None:
+        """Latch ABORTED until a new plan is loaded.
+
+        With the time ``t`` (s) of a fault while the plan moves the arm (inputs lost), the arm is brought to
+        rest blind along the plan: q̇ = q̇_plan(τ)·λ with τ̇ = λ = 1 − (t − t_fault)/halt_time, the feedforward
+        of the other controller's halt (:meth:`braking`); otherwise zero velocity at once.
+        """
+        moving = self.supervisor.state in MOVING
+        run = self.supervisor.run
         self.supervisor.abort(reason)
+        if t is not None and moving and self._brake is None and run is not None:
+            self._brake = (t, run.tau)
+
+    def braking(self, t: float) -> bool:
+        """True while a blind halt (:meth:`abort` while moving) is not yet at rest at time t (s)."""
+        return self._brake is not None and t - self._brake[0] < self.gains.halt_time
+
+    def check_frame(self, side: str, frame_id: str, expected: str, t: float | None = None) -> str:
+        """Abort (see :meth:`abort`) if the ``side`` wrench's ``frame_id`` is not ``expected``; the reason, or ""."""
+        fault = frame_fault(side, frame_id, expected)
+        if fault and self.supervisor.state != State.ABORTED and self.supervisor.run is not None:
+            self.abort(fault, t)
+        return fault
 
     # ----------------------------------------------------------------- the step
     def step(self, t: float, q: np.ndarray, wrench_left: np.ndarray, wrench_right: np.ndarray,
-             dt: float | None = None, stamps: tuple[float, float, float] | None = None) -> Command:
+             dt: float | None = None, stamps: tuple[float, float, float] | None = None,
+             peers: Peers | None = None) -> Command:
         """One control step.
 
         Parameters
@@ -175,6 +250,8 @@ class AdmittanceController:
             (environment on tool, tool frame, about the palm contact centre).
         dt : s, integration step; default: time since the previous step (0.002 on the first).
         stamps : (t_q, t_wrench_left, t_wrench_right) acquisition times of the inputs; default t.
+        peers : the robots' program state and speed scaling and the other controller's state; default:
+            not supervised (both running at 100 %, the other controller fine).
 
         Returns
         -------
@@ -185,32 +262,57 @@ class AdmittanceController:
             dt = 0.002 if self._t_prev is None or sup.run is None else t - self._t_prev
         if sup.run is not None:
             self._t_prev = t
+        readings = {"left": np.asarray(wrench_left, dtype=float), "right": np.asarray(wrench_right, dtype=float)}
+        filtered = {side: self._filters[side].update(readings[side], dt) - self.offset[side] for side in SIDES}
         sup.update(t)
+        if sup.state == State.IDLE and sup.run is not None:
+            for side in SIDES:
+                self._rest[side].add(t, readings[side])
         if not sup.active:
-            return self._zero()
+            return self._zero(t)
         fault = input_fault(t, q, wrench_left, wrench_right, stamps, self.gains.stale_timeout)
         if fault:
-            sup.abort(fault)
-            return self._zero()
+            self.abort(fault, t)
+            return self._zero(t)
+        stop_partner = False
+        if peers is not None:
+            if peers.partner_state is None and sup.run is not None:  # none yet: counted from the pre-squeeze start
+                peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
+            fault, silent, follow = peer_fault(self.side, peers, self.gains.partner_timeout)
+            if fault:
+                stop_partner = silent and not self._partner_stopped
+                self._partner_stopped |= silent
+                sup.halt(t, fault, follow and self.partner_arm is not None)
+                if not sup.active:
+                    return self._zero(t, stop_partner)
+            if peers.partner_q is not None and self.partner_arm is not None:
+                T_o, J_o = self.partner_arm.fk_jacobian(peers.partner_q)
+                qd_o = np.zeros(6) if peers.partner_qd is None else peers.partner_qd
+                self._follow = (T_o, J_o @ qd_o)
         ref, f_pd = sup.setpoint(t)
+        run = sup.run
+        if run is not None and run.follow and self._follow is not None:
+            ref = self._following(ref)
         T_m, J = self.arm.fk_jacobian(q)
-        if not sup.check_start(T_m, ref):
-            return self._zero()
+        if not sup.check_start(T_m, ref) or not self._check_rest(filtered):
+            return self._zero(t, stop_partner)
         # the other palm's orientation is its desired one: this node does not receive the other robot's joints
         R_m = T_m[:3, :3]
         R_l, R_r = (R_m, ref.R_other) if self.side == "left" else (ref.R_other, R_m)
-        est = estimate_wrench(wrench_left, wrench_right, R_l, R_r, ref.r_BEl, ref.r_BEr)
+        est = estimate_wrench(filtered["left"], filtered["right"], R_l, R_r, ref.r_BEl, ref.r_BEr)
         f_p, t_p = est.h_p[:3], est.h_p[3:]
+        R_0l = ref.R_0l
+        x, f_n = est.contact_loads(R_0l)
+        if sup.state == State.PRESQUEEZE and not self._check_sign(t, f_n, f_pd):
+            return self._zero(t, stop_partner)
         R_d = ref.R
         self.law.integrate(R_d.T @ (self.sigma * (f_pd * ref.n - f_p)), R_d.T @ (self.sigma * -t_p), dt)
         offset, xi = self.law.commanded_twist(ref, T_m)
         qd = joint_velocities(J, xi, self._qd_max)
         if not np.all(np.isfinite(qd)):
-            sup.abort("non-finite joint-velocity command (singular Jacobian?)")
-            return self._zero()
-        R_0l = ref.R_0l
+            self.abort("non-finite joint-velocity command (singular Jacobian?)", t)
+            return self._zero(t, stop_partner)
         h_p = np.concatenate([R_0l.T @ f_p, R_0l.T @ t_p])
-        x, f_n = est.contact_loads(R_0l)
         ratio = float(np.max(cone_ratio(x, f_n, self._sliding)))
         slip = sup.watch(t, ratio, float(h_p[2]))
         diag = Diagnostics(s=ref.s, f_p_desired=f_pd, f_p_estimated=float(h_p[2]),
@@ -218,7 +320,70 @@ class AdmittanceController:
                            f_n_left=float(f_n[0]), f_n_right=float(f_n[1]), pose_offset_position=offset,
                            pose_offset_rotation=self.law.offsets.Q_cd[1:].copy(), commanded_twist=xi,
                            friction_ratio=ratio, slip_detected=slip)
-        return Command(qd, sup.state, sup.reason, diag)
+        self._qd_last = qd
+        return Command(qd, sup.state, sup.reason, diag, stop_partner)
 
-    def _zero(self) -> Command:
-        return Command(np.zeros(6), self.supervisor.state, self.supervisor.reason, None)
+    def _following(self, ref: PalmSample) -> PalmSample:
+        """The setpoint ``ref`` moved onto the other palm's measured motion: this palm's setpoint held where it
+        was, relative to the other palm, when following began (the grasp is rigid while the box is held; the
+        setpoint does not jump), with the other palm's twist carried over."""
+        T_o, xi_o = self._follow
+        R_o = T_o[:3, :3]
+        if self._grasp is None:
+            self._grasp = (R_o.T @ (ref.p - T_o[:3, 3]), R_o.T @ ref.R)
+        p_rel, R_rel = self._grasp
+        arm = R_o @ p_rel
+        w = xi_o[3:]
+        z = np.zeros(3)
+        return dataclasses.replace(ref, p=T_o[:3, 3] + arm, R=R_o @ R_rel, v=xi_o[:3] + np.cross(w, arm), w=w,
+                                   a=z, wd=z, R_other=R_o)
+
+    def _check_rest(self, filtered: dict[str, np.ndarray]) -> bool:
+        """At the first pre-squeeze step: each sensor's mean reading at rest against the expected palm load (0,
+        zeroed at rest in this pose). Farther than ``rest_limit``: abort naming the arm; farther than
+        ``tare_tolerance`` (zero_ftsensor missing or failed): tare from that mean, with a note. Returns False
+        if it aborted. No readings at rest (a controller stepped from the pre-squeeze on), or a plan loaded while
+        not IDLE (the palms may hold the box): nothing to judge."""
+        run = self.supervisor.run
+        if run is None or run.rest_checked or self.supervisor.state != State.PRESQUEEZE or not self._judge_rest:
+            return True
+        run.rest_checked = True
+        g = self.gains
+        for side in SIDES:
+            mean = self._rest[side].mean()
+            if mean is None:
+                continue
+            fault = rest_fault(side, mean, g.rest_limit)
+            if fault:
+                self.abort(fault)
+                return False
+            if rest_fault(side, mean, g.tare_tolerance):
+                self.offset[side] = mean
+                filtered[side] = filtered[side] - mean
+                self.notes.append(f"{side} F/T force at rest is {np.linalg.norm(mean[:3]):.1f} N off the expected "
+                                  f"palm load (zero_ftsensor missing or failed?): tared from the mean of the last "
+                                  f"{REST_WINDOW:g} s at rest")
+        return True
+
+    def _check_sign(self, t: float, f_n: np.ndarray, f_pd: float) -> bool:
+        """Pre-squeeze: a palm whose measured normal force goes the other way (below −``sign_force`` for
+        ``SIGN_TIME`` while more than ``sign_force`` is commanded) aborts naming the arm. False if it aborted."""
+        lim = self.gains.sign_force
+        for j, side in enumerate(SIDES):
+            if self._sign[side].update(t, f_pd > lim and f_n[j] < -lim):
+                self.abort(f"{side} F/T sensor reads the normal force the wrong way ({f_n[j]:.1f} N while "
+                           f"{f_pd:.1f} N is commanded): check wrench_sign of the {side} arm and its TCP set-up")
+                return False
+        return True
+
+    def _zero(self, t: float, stop_partner: bool = False) -> Command:
+        """Zero velocity, or the blind halt along the plan after a fault while moving (:meth:`abort`)."""
+        qd = np.zeros(6)
+        run = self.supervisor.run
+        if self._brake is not None and run is not None:
+            t0, tau0 = self._brake
+            T = self.gains.halt_time
+            u = min(max(t - t0, 0.0), T)
+            qd = run.ref.qd[run.ref.index(tau0 + u - 0.5 * u * u / T)] * (1.0 - u / T)
+        self._qd_last = qd
+        return Command(qd, self.supervisor.state, self.supervisor.reason, None, stop_partner)

@@ -376,7 +376,8 @@ class FakeHardwareNode(Node):
                 elif f.kind == "program_stop":
                     arm.dashboard_stop()
         self._s_prev = s_fault
-        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD) if s in self.arms else np.zeros(6) for s in SIDES}
+        qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD, self.sim.joint_angles(s)) if s in self.arms
+              else np.zeros(6) for s in SIDES}
         r = self.sim.step(qd["left"], qd["right"])
         for side, arm in self.arms.items():
             if arm.check_safety(r.wrench[side][:3], r.qd[side]):

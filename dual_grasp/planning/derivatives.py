@@ -9,7 +9,7 @@ for CasADi's generic MX derivatives of the same graph.
 
 Row layout of g (shared with :class:`dual_grasp.planning.ocp.ReducedOcp`): the 3m·N shooting
 gaps x_{k+1} − step(z_k), the kept check-point rows point by point, the N − 1 duration ties
-h_{k+1} − h_k.
+h_{k+1}·c_k − h_k·c_{k+1} of the first-stage grid shape c.
 """
 
 from __future__ import annotations
@@ -26,13 +26,14 @@ from dual_grasp.planning.variables import DecisionVector
 IntervalCost = Callable[[Any, Any, Any, Any], Any]  # (h, x, u, constant f_p) → cost of each interval
 
 
-def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Function, w: ca.MX, g: ca.MX
-                        ) -> ca.Function:  # fmt: skip
+def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Function, w: ca.MX, g: ca.MX,
+                        shape: np.ndarray) -> ca.Function:  # fmt: skip
     """(g, ∂g/∂w) from point Jacobians in p = (s, ṡ, s̈, f_p) and the chain rule per interval.
 
     Gap rows x_{k+1} − step(z_k) get +I and −∂step/∂z_k, the check-point rows of interval k
-    J_p·∂p/∂z_k (node k: a selection of x_k), the duration ties ±1. ``places`` maps w to the
-    (4, n_points) places of all check points.
+    J_p·∂p/∂z_k (node k: a selection of x_k), the duration ties h_{k+1}·c_k − h_k·c_{k+1} their
+    constants from the grid ``shape`` c (N,). ``places`` maps w to the (4, n_points) places of
+    all check points.
     """
     mode, n, ni, rows = dv.mode, dv.n, points.interior, points.per_point
     nx, m, n_w, n_g = mode.nx, mode.m, w.numel(), g.numel()
@@ -77,7 +78,7 @@ def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Func
 
     j_all = point_jac.map(points.n_points)(places(w))
     vals = ca.vertcat(ca.DM.ones(nx * n), ca.vec(block.map(n)(dv.block_inputs(w), points.per_interval(j_all))),
-                      j_all[:, n], ca.DM.ones(n - 1), -ca.DM.ones(n - 1))  # fmt: skip
+                      j_all[:, n], ca.DM(shape[:-1]), -ca.DM(shape[1:]))  # fmt: skip
     kept = np.flatnonzero(rr >= 0)  # values of screened-out rows are dropped
     kept = kept[np.argsort(cc[kept] * n_g + rr[kept])]  # CasADi nonzeros are column-major
     sp = ca.Sparsity.triplet(n_g, n_w, rr[kept].tolist(), cc[kept].tolist())

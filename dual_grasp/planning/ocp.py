@@ -53,6 +53,10 @@ class OcpSetup:
         value at the start of the pass.
     stretch_cap : (lo, hi) bounds of each duration relative to the uniform grid over all passes.
     max_iter, tol : IPOPT settings.
+    start : (3, 2) [σ, σ̇, σ̈] of s and f_p at node 0 (a re-plan from a moving state); None = rest
+        at s = 0 (29c).
+    grid : (N,) relative interval durations of the first stage, h_k ∝ grid_k with one free scale
+        (a re-plan keeps the running plan's switching times); None = the uniform grid.
     """
 
     mode: str
@@ -64,11 +68,19 @@ class OcpSetup:
     stretch_cap: tuple[float, float] = (1 / 3, 3.0)
     max_iter: int = 1000
     tol: float = 1e-8
+    start: np.ndarray | None = None
+    grid: np.ndarray | None = None
 
     @property
     def fp(self) -> FpMode:
         """The variables of this f_p mode."""
         return FP_MODE[self.mode]
+
+    @property
+    def shape(self) -> np.ndarray:
+        """(N,) relative interval durations of the first stage, summing to N (ones: uniform)."""
+        n = self.intervals
+        return np.ones(n) if self.grid is None else n * np.asarray(self.grid, float) / float(np.sum(self.grid))
 
 
 @dataclass(frozen=True)
@@ -108,9 +120,10 @@ class ReducedOcp:
     """Eq 29 on one path, built once; solve on the uniform grid, then refine the durations.
 
     Decision vector w (:class:`DecisionVector`) = [h (N), x (3m × N+1), u (m × N), f_p (constant
-    mode)] with the interval durations h and t_e = Σh. The uniform grid ties neighbours by
-    h_{k+1} = h_k; the refinement drops those rows and bounds each h_k to ``step_band`` × its
-    uniform value. Every row and column of the constraint Jacobian stays sparse (a shared t_e
+    mode)] with the interval durations h and t_e = Σh. The first stage ties neighbours by
+    h_{k+1}·c_k = h_k·c_{k+1} for the grid shape c (``OcpSetup.shape``; uniform: h_{k+1} = h_k);
+    the refinement drops those rows and bounds each h_k to ``step_band`` × its first-stage
+    value. Every row and column of the constraint Jacobian stays sparse (a shared t_e
     variable or a Σh row would be dense and multiply the cost of each derivative evaluation).
 
     ``joints`` ((n_points, 12) bool) says which joint-speed rows each check point carries; None
@@ -158,20 +171,21 @@ class ReducedOcp:
         g_pts = pts.point.map(at.shape[1])(places[0, :], places[1, :], places[2, :], places[3, :])
         self._point_rows = ca.Function("point_rows", [w], [g_pts])
         cost = interval_cost(st)
+        c = st.shape
         g = ca.vertcat(ca.vec(x[:, 1:] - x_next), ca.vec(g_pts)[np.flatnonzero(pts.keep).tolist()],
-                       (h[1:] - h[:-1]).T)  # fmt: skip
+                       (h[1:] * c[None, :-1] - h[:-1] * c[None, 1:]).T)  # fmt: skip
         self._n_gap = nx * n
         lo_pts, hi_pts = pts.bounds()
-        n_tie = n - 1  # h_{k+1} - h_k = 0 on the uniform grid
+        n_tie = n - 1  # h_{k+1}·c_k − h_k·c_{k+1} = 0 on the first-stage grid
         self._lbg = np.r_[np.zeros(self._n_gap), lo_pts, np.zeros(n_tie)]
         self._ubg = np.r_[np.zeros(self._n_gap), hi_pts, np.zeros(n_tie)]
         sq = self.constraints.squeeze
-        self._lbw, self._ubw = dv.bounds(sq.fp_min, sq.fp_max, self.constraints.jerk.limits(mode.m, n))
+        self._lbw, self._ubw = dv.bounds(sq.fp_min, sq.fp_max, self.constraints.jerk.limits(mode.m, n), st.start)
         nlp = {"x": w, "f": ca.sum2(cost(h, x[:, :-1], u, fp)), "g": g}
         base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": st.max_iter,
                 "ipopt.tol": st.tol, "ipopt.linear_solver": "mumps",
                 "hess_lag": lagrangian_hessian(pts, dv, self._places, cost, g.size1()),
-                "jac_g": constraint_jacobian(pts, dv, self._places, w, g)}  # fmt: skip
+                "jac_g": constraint_jacobian(pts, dv, self._places, w, g, c)}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
         # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
         warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
@@ -190,13 +204,15 @@ class ReducedOcp:
 
     # --- solving --------------------------------------------------------------------------
     def pack(self, guess: OcpGuess) -> np.ndarray:
-        """Decision vector from a guess (clipped into the uniform-grid bounds)."""
-        return np.clip(self.dv.pack(guess.t_e, guess.x, guess.u, guess.f_p), self._lbw, self._ubw)
+        """Decision vector from a guess on the first-stage grid (clipped into its bounds)."""
+        w = self.dv.pack(guess.t_e, guess.x, guess.u, guess.f_p, self.setup.shape)
+        return np.clip(w, self._lbw, self._ubw)
 
     def solve(self, guess: OcpGuess, progress: Callable[[str], None] | None = None) -> OcpResult:
-        """IPOPT on the uniform grid from ``guess``; failure is a normal result."""
+        """IPOPT on the first-stage grid (uniform or ``setup.grid``) from ``guess``; failure is a normal result."""
         sol, wall = self._run(self._solver, self.pack(guess), self._lbw, self._ubw, self._lbg, self._ubg)
-        return self._result(sol, self._solver.stats(), wall, "uniform grid", progress)
+        what = "uniform grid" if self.setup.grid is None else "the running plan's grid"
+        return self._result(sol, self._solver.stats(), wall, what, progress)
 
     def refine(self, start: OcpResult, uniform: OcpResult, progress: Callable[[str], None] | None = None) -> OcpResult:
         """Free the interval durations, from the optimum ``start`` (the uniform one or a refined one).

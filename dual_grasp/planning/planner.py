@@ -5,6 +5,11 @@ home posture, reachability) → convex jerk-free bound (t_lb, warm start) → th
 eq 29 → exact sampling of the optimal controls at ≤ 4 ms → re-check of every constraint
 on that grid with the math core. A plan that violates a constraint by more than the
 tolerance is never returned.
+
+A re-plan (``start=``, :func:`start_at`) solves the same OCP on the same path from the running
+plan's exact state at a time T instead of rest at s = 0 (node 0 fixed, so s, ṡ, s̈, f_p, ḟ_p,
+f̈_p continue without a jump), for a possibly changed scene, warm-started from the rest of the
+running plan; it has no bound (t_lb) and its time 0 is the old plan's T.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from dual_grasp.planning.constraints import (
     path_constraints,
 )
 from dual_grasp.planning.ocp import OcpGuess, OcpResult, OcpSetup, ReducedOcp
-from dual_grasp.planning.trajectory import uniform_grid
+from dual_grasp.planning.trajectory import JerkProfile, uniform_grid
 
 Progress = Callable[[str], None]
 MAX_INTERVALS = 1000  # bounds memory and time of a single request
@@ -121,16 +126,134 @@ class Problem:
     constraints: PathConstraints
 
 
+@dataclass(frozen=True)
+class Start:
+    """Where a re-plan starts: the running plan, the time T on it and its exact state there.
+
+    Attributes
+    ----------
+    plan : the running plan (its ``extras["profile"]`` is the jerk profile it was sampled from).
+    t : T (s) on the running plan, 0 ≤ T < t_e.
+    profile : the running plan's jerk profile of [s, f_p].
+    x : (3, 2) [σ, σ̇, σ̈] of s and f_p at T, integrated exactly from the profile.
+    """
+
+    plan: Plan
+    t: float
+    profile: JerkProfile
+    x: np.ndarray
+
+
+def profile_record(prof: JerkProfile) -> dict[str, list]:
+    """``extras["profile"]`` of a plan: the optimal jerk profile it was sampled from (JSON lists)."""
+    return {"durations": prof.durations.tolist(), "x0": prof.x0.tolist(), "u": prof.u.tolist()}
+
+
+def start_at(plan: Plan, t: float, field: str = "at") -> Start:
+    """The state of ``plan`` at time ``t`` (s), to re-plan from it.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``field`` when t is outside [0, t_e), or the plan records no jerk profile.
+    """
+    rec = plan.extras.get("profile")
+    if not isinstance(rec, dict) or not {"durations", "x0", "u"} <= rec.keys():
+        raise ConfigError("extras.profile", "the plan records no jerk profile to re-plan from; plan it again "
+                          "with this version of dual-grasp")  # fmt: skip
+    try:
+        prof = JerkProfile(np.asarray(rec["durations"], float), np.asarray(rec["x0"], float).reshape(3, 2),
+                           np.asarray(rec["u"], float).reshape(-1, 2))  # fmt: skip
+    except (TypeError, ValueError) as exc:
+        raise ConfigError("extras.profile", f"not a jerk profile ({exc})") from None
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 <= t < prof.t_e:
+        raise ConfigError(field, f"the re-plan time must be in [0, {prof.t_e:.3f}) s (the running plan's t_e), "
+                          f"got {t!r}")
+    x, _ = prof.sample(np.array([float(t)]))
+    return Start(plan, float(t), prof, x[0])
+
+
+def remaining_grid(start: Start) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The running plan's intervals after T: durations (N',), node states (N'+1, 3, 2), jerks (N', 2).
+
+    The interval that contains T starts at T (a remainder shorter than 1 % of it is merged into
+    the next interval); node 0 is the exact state at T.
+    """
+    prof = start.profile
+    ends = np.cumsum(prof.durations)
+    k = int(np.searchsorted(ends, start.t, side="right"))  # the interval T lies in
+    rest = ends[k] - start.t
+    nodes = prof.nodes()
+    h, u = np.r_[rest, prof.durations[k + 1 :]], prof.u[k:]
+    if rest < 0.01 * prof.durations[k] and h.size > 1:
+        h, u = np.r_[rest + h[1], h[2:]], u[1:]
+        k += 1
+    return h, np.concatenate([start.x[None], nodes[k + 1 :]]), u
+
+
+def replan_guess(start: Start, setup: OcpSetup) -> OcpGuess:
+    """OCP guess: the rest of the running plan after T, exactly, on its own grid (``setup.grid``)."""
+    h, x, u = remaining_grid(start)
+    mode = setup.fp
+    return OcpGuess(t_e=float(np.sum(h)), x=mode.states(tuple(x[:, j, 0] for j in range(3)),
+                                                       tuple(x[:, j, 1] for j in range(3))),
+                    u=mode.controls(u[:, 0], u[:, 1]), f_p=float(start.x[0, 1]))  # fmt: skip
+
+
+def _check_start(prob: Problem, start: Start, tol: float) -> None:
+    """Refuse a re-plan whose fixed start state already breaks a constraint of the (new) scene.
+
+    Raises
+    ------
+    ConfigError, PhysicsError
+        Naming the condition: another path or f_p mode, or a squeeze at T below what the new
+        scene's friction needs there (f_p cannot jump), or outside its bounds.
+    """
+    old, path, (s0, fp0), (sd0, fpd0), (sdd0, fpdd0) = start.plan, prob.path, *start.x
+    if old.path != path.to_dict():
+        raise ConfigError("path", f"a re-plan follows the running plan's path {old.motion!r}, not {path.name!r}")
+    if prob.setup.mode == "constant" and (fpd0 or fpdd0):
+        raise ConfigError("fp_mode", "a constant-f_p re-plan cannot start where the running plan's f_p is changing; "
+                          "use fp_mode variable")  # fmt: skip
+    where = f"at T = {start.t:.3f} s (s = {s0:.3f}, ṡ = {sd0:.3f} s⁻¹, s̈ = {sdd0:.3f} s⁻², f_p = {fp0:.2f} N)"
+    sq = prob.constraints.squeeze
+    if not sq.fp_min <= fp0 <= sq.fp_max:
+        raise PhysicsError(f"re-plan {where}: the squeeze there is outside the new scene's [{sq.fp_min:g}, "
+                           f"{sq.fp_max:g}] N and f_p cannot jump; keep limits.fp_min/fp_max around it")
+    need = float(prob.constraints.friction.required_fp(path_coefficients(prob.scene, path, np.array([s0])),
+                                                      np.array([sd0]), np.array([sdd0]))[0])  # fmt: skip
+    if need > fp0 * (1 + tol):
+        raise PhysicsError(f"re-plan {where}: with the new scene the friction there needs f_p ≥ {need:.2f} N, more "
+                           "than the squeeze, which cannot jump; re-plan earlier or with a smaller change")
+
+
 def _interior(opts: PlanOptions, n: int) -> int:
     return opts.interior if opts.interior is not None else max(2, round(150 / n))
 
 
-def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> Problem:
-    """Validate a request and tabulate its constraint coefficients (IK, reachability)."""
+def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions, start: Start | None = None) -> Problem:
+    """Validate a request and tabulate its constraint coefficients (IK, reachability).
+
+    With ``start`` the problem starts at the running plan's state (:func:`start_at`) on the running
+    plan's remaining intervals (:func:`remaining_grid`), whose switching times it keeps in shape.
+    """
+    grid = None
+    if start is not None:
+        if opts.intervals is not None:
+            raise ConfigError("intervals", "a re-plan keeps the running plan's remaining intervals; leave it unset")
+        grid = remaining_grid(start)[0]
+        if grid.size < 4:
+            raise ConfigError("at", f"only {grid.size} of the running plan's intervals remain after "
+                              f"T = {start.t:.3f} s (at least 4 are needed); re-plan earlier")  # fmt: skip
+        opts = dataclasses.replace(opts, intervals=grid.size)
     model, n, k1, k2 = _check_request(scene, path, mode, opts)
     coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
-    setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=_interior(opts, n), max_iter=opts.max_iter)
-    return Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
+    setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=_interior(opts, n), max_iter=opts.max_iter,
+                     start=None if start is None else start.x, grid=grid)  # fmt: skip
+    prob = Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
+    if start is not None:
+        _check_start(prob, start, opts.tolerance)
+    return prob
 
 
 def plan_grasp(
@@ -139,6 +262,7 @@ def plan_grasp(
     mode: str = "variable",
     options: PlanOptions | None = None,
     progress: Progress | None = None,
+    start: Start | None = None,
 ) -> Plan:
     """Plan s(t) and f_p(t) together (paper §3.3) and verify the result.
 
@@ -149,6 +273,8 @@ def plan_grasp(
     mode : 'constant' or 'variable' f_p.
     options : planner settings (:class:`PlanOptions`).
     progress : called with one-line progress messages.
+    start : re-plan from this state of a running plan (:func:`start_at`): the plan's time 0 is
+        the running plan's T, it ends at the path's end; None = a fresh plan from rest at s = 0.
 
     Raises
     ------
@@ -158,29 +284,50 @@ def plan_grasp(
     opts = options or PlanOptions()
     say = progress or (lambda _msg: None)
     t_start = time.perf_counter()
-    prob = prepare(scene, path, mode, opts)
+    prob = prepare(scene, path, mode, opts, start)
     setup, coeffs, constraints, model = prob.setup, prob.coeffs, prob.constraints, prob.model
     n = setup.intervals
     say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; constraint coefficients tabulated at "
         f"{coeffs.s.size} values of s")
-    bound = convex_bound(coeffs, constraints)
-    say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
-    if opts.warm_start:
-        guess = warm_start(bound, coeffs, constraints, setup, WARM_SLOWDOWN)
+    t_lb = None
+    if start is not None:
+        say(f"re-planning from T = {start.t:.3f} s of the running plan (s = {start.x[0, 0]:.4f}), warm-started "
+            "from its remaining motion")
+        guess = replan_guess(start, setup) if opts.warm_start else cold_start(setup, constraints.squeeze)
     else:
-        guess = cold_start(setup, constraints.squeeze)
+        bound = convex_bound(coeffs, constraints)
+        t_lb = bound.t_lb
+        say(f"jerk-free lower bound t_lb = {bound.t_lb:.3f} s ({bound.status}, {bound.wall_time_s:.2f} s)")
+        if opts.warm_start:
+            guess = warm_start(bound, coeffs, constraints, setup, WARM_SLOWDOWN)
+        else:
+            guess = cold_start(setup, constraints.squeeze)
     ocp = ReducedOcp(coeffs, constraints, setup, s_nodes=guess.x[:, 0])
     say(f"OCP built in {ocp.build_time_s:.2f} s ({int(ocp.joints.sum())} of {ocp.joints.size} joint-speed rows "
         "can bind); solving with IPOPT ...")
-    candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine else 0, say)
+    # A re-plan's grid already has the running plan's refined switching times: one stage.
+    candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine and start is None else 0, say)
     res = candidates[0]
+    if not res.success and start is not None:
+        raise SolverError(
+            res.status,
+            f"no motion from the state at T = {start.t:.3f} s of the running plan meets the new scene's constraints "
+            f"(IPOPT, {res.iterations} iterations): the squeeze cannot rise fast enough (|f⃛_p| ≤ "
+            f"{constraints.jerk.u_max[1]:g} N s⁻³ from f_p = {start.x[0, 1]:.2f} N) for the friction the motion "
+            "in progress needs, or the path cannot be slowed in time; re-plan earlier or with a smaller change",
+        )
     if not res.success:
         raise SolverError(
             res.status,
             f"IPOPT did not converge after {res.iterations} iterations on {path.name} ({mode}); "
             "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
         )
-    plan = verified_plan(prob, candidates, bound.t_lb, opts, ocp.build_time_s, say)
+    plan = verified_plan(prob, candidates, t_lb, opts, ocp.build_time_s, say)
+    if start is not None:
+        old = start.plan
+        plan.extras["replanned_from"] = {"motion": old.motion, "at": start.t, "t_e": old.t_e,
+                                         "objective": old.objective, "mass": old.params.mass,
+                                         "state": start.x.tolist()}  # fmt: skip
     worst = max(plan.extras["recheck"].values())
     say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
         f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
@@ -223,7 +370,7 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
     return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
 
 
-def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts: PlanOptions,
+def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float | None, opts: PlanOptions,
                   build_time_s: float, say: Progress) -> Plan:  # fmt: skip
     """The best candidate whose sampled plan passes the fine-grid re-check.
 
@@ -255,13 +402,14 @@ def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float, opts:
     )
 
 
-def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float, max_dt: float, build_time_s: float
-                ) -> Plan:  # fmt: skip
+def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float | None, max_dt: float,
+                build_time_s: float) -> Plan:  # fmt: skip
     """Integrate the optimal controls exactly on a ≤ max_dt grid and evaluate everything there.
 
     Every sample is computed with the math core from the sampled motion (not the OCP's
     interpolated coefficients), and every constraint's worst ratio on that grid is stored in
-    ``extras["recheck"]``. ``setup`` is the problem ``res`` solved (its N, k1, k2).
+    ``extras["recheck"]``, the jerk profile in ``extras["profile"]`` (what a re-plan starts
+    from). ``setup`` is the problem ``res`` solved (its N, k1, k2); ``t_lb`` None: no bound.
     """
     scene, path, mode, model = prob.scene, prob.path, setup.mode, prob.model
     prof = res.profile
@@ -300,6 +448,7 @@ def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float, max
         robots={side: RobotFrames(base=scene.robot(side).base, tool=scene.robot(side).tool) for side in SIDES},
         path=path.to_dict(),
         samples=samples,
-        extras={"recheck": recheck, "t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb},
+        extras={"recheck": recheck, "profile": profile_record(prof),
+                **({} if t_lb is None else {"t_lb": t_lb, "t_e_over_t_lb": prof.t_e / t_lb})},
     )
 

@@ -74,11 +74,17 @@ class FpMode:
         """(N, m) controls from the jerks of s and f_p, each (N,)."""
         return np.column_stack((u_s, u_f)[: self.m])
 
-    def state_bounds(self, n: int, fp_min: float, fp_max: float) -> tuple[np.ndarray, np.ndarray]:
+    def start_rows(self, start: np.ndarray) -> np.ndarray:
+        """(3m,) node-0 state of a start [σ, σ̇, σ̈] of s and f_p ((3, 2), rows σ, σ̇, σ̈)."""
+        return np.asarray(start, dtype=float)[:, : self.m].ravel()
+
+    def state_bounds(self, n: int, fp_min: float, fp_max: float, start: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """(3m, N+1) lower and upper bounds of the node states, with the boundary conditions (29c-d).
 
         s ∈ [0, 1] going 0 → 1, ṡ ≥ 0 (the path is followed forwards), rest at both ends, a
-        state f_p within (29f) and free but steady at the ends.
+        state f_p within (29f) and free but steady at the ends. With ``start`` ((3, 2) [σ, σ̇, σ̈]
+        of s and f_p, a re-plan) node 0 is fixed to that state instead of rest at s = 0.
         """
         m, nx = self.m, self.nx
         lx = np.full((nx, n + 1), -np.inf)
@@ -90,6 +96,8 @@ class FpMode:
         for k, s_end in ((0, 0.0), (n, 1.0)):
             lx[0, k] = ux[0, k] = s_end
             lx[m:nx, k] = ux[m:nx, k] = 0.0
+        if start is not None:
+            lx[:, 0] = ux[:, 0] = self.start_rows(start)
         return lx, ux
 
     def profile(self, durations: np.ndarray, x0: np.ndarray, u: np.ndarray, fp_const: np.ndarray) -> JerkProfile:
@@ -97,7 +105,7 @@ class FpMode:
         n = u.shape[1]
         if self.fp_is_state:
             return JerkProfile(durations, x0.reshape(3, 2), u.T)
-        start = np.array([[0.0, fp_const[0]], [0.0, 0.0], [0.0, 0.0]])
+        start = np.column_stack([x0, [fp_const[0], 0.0, 0.0]])
         return JerkProfile(durations, start, np.column_stack([u[0], np.zeros(n)]))
 
 
@@ -157,18 +165,27 @@ class DecisionVector:
         h, x, u, fp = self.split(w)
         return ca.vertcat(h, x[:, :-1], u, ca.repmat(fp, 1, self.n))
 
-    def bounds(self, fp_min: float, fp_max: float, u_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of w on the uniform grid: durations, states (with boundary conditions), jerks (m, N), f_p."""
-        n = self.n
-        lx, ux = self.mode.state_bounds(n, fp_min, fp_max)
-        lo = [np.full(n, 1e-3), lx.ravel(order="F"), (-u_max).ravel(order="F"), np.full(self.mode.n_const, fp_min)]
-        hi = [np.full(n, 120.0 / n), ux.ravel(order="F"), u_max.ravel(order="F"), np.full(self.mode.n_const, fp_max)]
+    def bounds(self, fp_min: float, fp_max: float, u_max: np.ndarray, start: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Bounds of w on the uniform grid: durations, states (with boundary conditions), jerks (m, N), f_p.
+
+        ``start`` ((3, 2) or None) fixes node 0 (:meth:`FpMode.state_bounds`), and in constant mode
+        the squeeze to its f_p: a re-plan continues the old plan's f_p without a jump.
+        """
+        n, nc = self.n, self.mode.n_const
+        lx, ux = self.mode.state_bounds(n, fp_min, fp_max, start)
+        fp_lo, fp_hi = (fp_min, fp_max) if start is None else (start[0][1], start[0][1])
+        lo = [np.full(n, 1e-3), lx.ravel(order="F"), (-u_max).ravel(order="F"), np.full(nc, fp_lo)]
+        hi = [np.full(n, 120.0 / n), ux.ravel(order="F"), u_max.ravel(order="F"), np.full(nc, fp_hi)]
         return np.concatenate(lo), np.concatenate(hi)
 
-    def pack(self, t_e: float, x: np.ndarray, u: np.ndarray, f_p: float) -> np.ndarray:
-        """w on the uniform grid over t_e from node states x (N+1, ≥ 3m), controls u (N, ≥ m), constant f_p."""
+    def pack(self, t_e: float, x: np.ndarray, u: np.ndarray, f_p: float, shape: np.ndarray) -> np.ndarray:
+        """w over t_e from node states x (N+1, ≥ 3m), controls u (N, ≥ m), constant f_p.
+
+        ``shape`` (N,) are the relative interval durations, summing to N (ones: uniform grid).
+        """
         nx, m = self.mode.nx, self.mode.m
-        parts = [np.full(self.n, t_e / self.n), x[:, :nx].T.ravel(order="F"), u[:, :m].T.ravel(order="F")]
+        parts = [t_e / self.n * shape, x[:, :nx].T.ravel(order="F"), u[:, :m].T.ravel(order="F")]
         return np.concatenate(parts + [np.full(self.mode.n_const, f_p)])
 
     def profile(self, w: np.ndarray) -> JerkProfile:

@@ -42,11 +42,16 @@ def _seed(text: str) -> int:
 
 
 def _add_plan_args(p: argparse.ArgumentParser) -> None:
-    src = p.add_mutually_exclusive_group(required=True)
+    src = p.add_mutually_exclusive_group()
     src.add_argument("--motion", help="a shipped path (config/paths/NAME.yaml), e.g. 6d1")
     src.add_argument("--path", type=FsPath, help="a path YAML file")
+    src.add_argument("--from", dest="from_plan", type=FsPath, metavar="PLAN.json",
+                     help="re-plan from the state of this running plan at --at (same path; give the new --scene)")
+    p.add_argument("--at", type=float,
+                   help="with --from: the time T (s) on the running plan to re-plan from (0 <= T < t_e)")
     p.add_argument("--scene", type=FsPath, help="scene YAML (default: the shipped config/scene.yaml)")
-    p.add_argument("--fp-mode", choices=("constant", "variable"), default="variable", help="f_p mode")
+    p.add_argument("--fp-mode", choices=("constant", "variable"),
+                   help="f_p mode (default: variable; with --from: the running plan's)")
     p.add_argument("--friction", choices=("paper", "limit_surface"), help="friction model (default: the scene's)")
     p.add_argument("--k1", type=float, help="weight of f_p in the cost (eq 29a; default: the scene's)")
     p.add_argument("--k2", type=float, help="weight of the jerk in the cost (eq 29a; default: the scene's)")
@@ -58,18 +63,34 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
 
 def _plan(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.tables import TABLE_HEADER, summarize, table_row
-    from dual_grasp.model.path import load_path, motion_path
+    from dual_grasp.model.path import Path, load_path, motion_path
+    from dual_grasp.model.plan import Plan
     from dual_grasp.model.scene import load_scene
     from dual_grasp.planning import PlanOptions, plan_grasp
+    from dual_grasp.planning.planner import start_at
 
     t0 = time.perf_counter()
     scene = load_scene(args.scene)
-    path = motion_path(args.motion) if args.motion else load_path(args.path)
+    start, mode, friction, k1, k2 = None, args.fp_mode or "variable", args.friction, args.k1, args.k2
+    if args.from_plan is not None:
+        if args.at is None:
+            raise ConfigError("--at", "a re-plan (--from) needs the time T (s) on the running plan to start from")
+        old = Plan.read_json(args.from_plan)
+        start = start_at(old, args.at, "--at")
+        path = Path.from_dict(old.path, f"{args.from_plan}: path")
+        mode, friction = args.fp_mode or old.fp_mode, friction or old.params.friction_model
+        k1, k2 = old.params.k1 if k1 is None else k1, old.params.k2 if k2 is None else k2
+    elif args.at is not None:
+        raise ConfigError("--at", "is the re-plan time of --from PLAN.json; give --from, or leave --at out")
+    elif args.motion or args.path:
+        path = motion_path(args.motion) if args.motion else load_path(args.path)
+    else:
+        raise ConfigError("--motion", "give a shipped --motion, a --path YAML, or --from PLAN.json --at T")
     opts = PlanOptions(
-        friction_model=args.friction, k1=args.k1, k2=args.k2, intervals=args.intervals, warm_start=not args.cold,
+        friction_model=friction, k1=k1, k2=k2, intervals=args.intervals, warm_start=not args.cold,
         refine=not args.uniform, max_iter=args.max_iter,
     )
-    plan = plan_grasp(scene, path, args.fp_mode, opts, progress=lambda msg: print(f"  {msg}", flush=True))
+    plan = plan_grasp(scene, path, mode, opts, progress=lambda msg: print(f"  {msg}", flush=True), start=start)
     out = FsPath(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     plan.write_json(out)

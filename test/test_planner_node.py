@@ -1,7 +1,8 @@
 """planner_node in-process: the planner node and a client node in one executor.
 
 Real PlanGrasp calls on small problems (N = 12 shooting intervals, ~1 s each): the typed
-response, the transient-local plan topic, the busy answer, and one-line errors that name
+response, the transient-local plan topic, the busy answer, re-plans from the last published plan
+with an inline scene (stamp and state continuity), and one-line errors that name
 the offending request field.
 """
 
@@ -11,6 +12,7 @@ import math
 import time
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 import rclpy
 from dual_grasp_msgs.msg import GraspPlan
@@ -23,6 +25,7 @@ from dual_grasp.nodes.convert import msg_to_plan
 from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC
 from dual_grasp.nodes.interfaces import PLAN_SERVICE as SERVICE
 from dual_grasp.nodes.planner_node import PlannerNode
+from dual_grasp.planning.planner import start_at
 from dual_grasp.resources import config_path
 
 N = 12
@@ -143,3 +146,50 @@ def test_bad_request_gets_a_one_line_error_naming_the_field(rig, fields, field):
     assert resp.message.startswith(f"{field}:"), resp.message
     assert "\n" not in resp.message
     assert len(resp.plan.time_from_start) == 0
+
+
+def _scene_text(mass: float) -> str:
+    text = config_path("scene.yaml").read_text(encoding="utf-8")
+    head, sep, rest = text.partition("mass:")
+    assert sep, "the shipped scene has a box mass"
+    return f"{head}mass: {mass}  #{rest.split(chr(10), 1)[0]}\n{rest.split(chr(10), 1)[1]}"
+
+
+def test_replan_from_the_last_published_plan_with_an_inline_scene(rig):
+    fresh = rig.call(motion="6d1", intervals=N, start_delay=3.2)
+    assert fresh.success, fresh.message
+    old = msg_to_plan(fresh.plan)
+    at = 0.4 * old.t_e
+    resp = rig.call(motion="", replan_at=at, scene_yaml=_scene_text(0.85 * old.params.mass))
+    assert resp.success, resp.message
+    assert "\n" not in resp.message and resp.message.startswith("planned 6d1 from T =")
+    new = msg_to_plan(resp.plan)
+    assert new.params.mass == pytest.approx(0.85 * old.params.mass)
+    stamp = lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec  # noqa: E731
+    assert stamp(resp.plan) - stamp(fresh.plan) == round(at * 1e9)
+    x0 = start_at(old, at).x  # the running plan's exact state at T, rows s, f_p derivatives 0..2
+    first = new.samples
+    got = [[first.s[0], first.f_p[0]], [first.sd[0], first.fpd[0]], [first.sdd[0], first.fpdd[0]]]
+    np.testing.assert_allclose(got, x0, rtol=0.0, atol=1e-9)
+    assert new.extras["replanned_from"]["at"] == at and new.samples.s[-1] == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("fields", "start"),
+    [
+        ({"replan_at": 1e6}, "replan_at:"),
+        ({"replan_at": math.nan}, "replan_at:"),
+        ({"replan_at": 0.5, "motion": "3d1"}, "motion:"),
+        ({"replan_at": 0.5, "intervals": 8}, "intervals:"),
+        ({"motion": "6d1", "scene_yaml": "box: [unclosed"}, "scene_yaml:"),
+        ({"motion": "6d1", "scene_yaml": "box: {}"}, "scene_yaml:"),
+        ({"replan_at": 1.0, "scene_yaml": _scene_text(3.0)}, "re-plan at T = 1.000 s"),
+    ],
+)
+def test_bad_replan_gets_a_one_line_error(rig, fields, start):
+    if rig.planner._last is None:
+        assert rig.call(motion="6d1", intervals=N).success
+    resp = rig.call(**{"motion": "", **fields})
+    assert not resp.success
+    assert resp.message.startswith(start), resp.message
+    assert "\n" not in resp.message

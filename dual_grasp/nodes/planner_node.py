@@ -5,6 +5,12 @@ or an inline path YAML and answers with the plan; with ``publish`` it also publi
 ``/dual_grasp/plan`` (transient-local, reliable, depth 1: a controller started later still
 gets the last plan), stamped with the time at which s = 0 is to be executed.
 
+A request may carry its own scene (``scene_yaml``: inline scene YAML, e.g. a new mass estimate)
+and may re-plan (``replan_at`` ≥ 0): the new plan starts at the state of the node's last
+published plan at that time (same path, f_p mode, friction model and weights unless the request
+sets them), is stamped with that plan's stamp + ``replan_at`` (``start_delay`` is ignored) and
+ends at the path's end (``plan_grasp(..., start=...)``).
+
 Planning runs on a second thread of a MultiThreadedExecutor, so the node keeps answering:
 a request that arrives while a plan is being made gets ``success = false, "busy: ..."`` at
 once. Planner errors (DualGraspError) become ``success = false`` with their one-line message.
@@ -18,7 +24,7 @@ Parameters (read once at start-up; ``config/planner.yaml``):
 at start-up, a request's with ``success = false``): the controllers would squeeze to f_p(0) in a jump.
 
 Requests are bounded so that one cannot exhaust memory or time (docs/robustness.md, row 12):
-``path_yaml`` at most ``MAX_PATH_YAML`` bytes, at most ``MAX_CONTROL_POINTS`` control points,
+``path_yaml`` and ``scene_yaml`` at most ``MAX_PATH_YAML`` bytes each, at most ``MAX_CONTROL_POINTS`` control points,
 ``intervals`` at most ``MAX_INTERVALS``; YAML is read with the safe loader only.
 """
 
@@ -40,19 +46,20 @@ from rclpy.duration import Duration
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time import Time as RclTime
 
 from dual_grasp.control.gains import load_gains
 from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.friction import FRICTION_MODELS
 from dual_grasp.model.path import Path, motion_path
 from dual_grasp.model.plan import FP_MODES
-from dual_grasp.model.scene import Scene, load_scene
+from dual_grasp.model.scene import Scene, load_scene, scene_from_dict
 from dual_grasp.nodes._runner import run_node
 from dual_grasp.nodes.convert import plan_to_msg
 from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_SERVICE, PLAN_TOPIC, SERVICE_QOS
 from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
-from dual_grasp.planning.planner import MAX_INTERVALS
+from dual_grasp.planning.planner import MAX_INTERVALS, Start, start_at
 
 NODE_NAME = "planner_node"
 MAX_PATH_YAML = 64 * 1024  # bytes of an inline path YAML
@@ -87,7 +94,7 @@ class Defaults:
 
 @dataclass(frozen=True)
 class Request:
-    """A PlanGrasp request resolved against the node defaults."""
+    """A PlanGrasp request resolved against the node defaults (and, for a re-plan, the last plan)."""
 
     label: str  # motion name or 'path_yaml:<name>', for messages
     path: Path
@@ -95,6 +102,9 @@ class Request:
     options: PlanOptions
     start_delay: float
     publish: bool
+    scene: Scene
+    start: Start | None = None  # re-plan from this state of the last published plan
+    stamp: Time | None = None  # a re-plan's stamp: the last plan's + replan_at
 
 
 class PlannerNode(Node):
@@ -109,6 +119,7 @@ class PlannerNode(Node):
         self._busy = threading.Lock()
         self._busy_with = ""
         self._busy_since = 0.0
+        self._last: tuple[Plan, Time] | None = None  # the last published plan and its stamp
         self.plan_pub = self.create_publisher(GraspPlan, PLAN_TOPIC, PLAN_QOS)
         self.create_service(PlanGrasp, PLAN_SERVICE, self._on_plan_grasp, qos_profile=SERVICE_QOS,
                             callback_group=ReentrantCallbackGroup())
@@ -144,13 +155,15 @@ class PlannerNode(Node):
         self._busy_with, self._busy_since = request.motion or "path_yaml", time.time()
         try:
             req = self.resolve(request)
-            plan = plan_grasp(self.scene, req.path, req.fp_mode, req.options, progress=self.get_logger().info)
-            stamp = (self.get_clock().now() + Duration(seconds=req.start_delay)).to_msg()
+            plan = plan_grasp(req.scene, req.path, req.fp_mode, req.options, progress=self.get_logger().info,
+                              start=req.start)  # fmt: skip
+            stamp = req.stamp or (self.get_clock().now() + Duration(seconds=req.start_delay)).to_msg()
             response.plan = plan_to_msg(plan, stamp)
             response.success = True
             response.message = self._summary(req, plan, stamp)
             if req.publish:
                 self.plan_pub.publish(response.plan)
+                self._last = (plan, stamp)
         except DualGraspError as exc:
             response.success = False
             response.message = str(exc).splitlines()[0]
@@ -176,6 +189,12 @@ class PlannerNode(Node):
             Naming the request field that is wrong.
         """
         d = self.defaults
+        for name in ("k1", "k2", "start_delay", "replan_at"):
+            if not math.isfinite(getattr(request, name)):
+                raise ConfigError(name, f"must be a finite number, got {getattr(request, name)!r}")
+        scene = self._scene(request.scene_yaml)
+        if request.replan_at >= 0:
+            return self._replan(request, scene)
         if request.motion.strip():
             path, label = motion_path(request.motion.strip()), request.motion.strip()
         elif request.path_yaml.strip():
@@ -193,9 +212,6 @@ class PlannerNode(Node):
                                   f"{MAX_CONTROL_POINTS}; simplify the path")
         else:
             raise ConfigError("motion", "give a shipped motion name, or an inline path YAML in path_yaml")
-        for name in ("k1", "k2", "start_delay"):
-            if not math.isfinite(getattr(request, name)):
-                raise ConfigError(name, f"must be a finite number, got {getattr(request, name)!r}")
         if 0 <= request.start_delay < d.presqueeze_time:
             raise ConfigError("start_delay", f"{request.start_delay:g} s leaves less than the controllers' "
                                              f"{d.presqueeze_time:g} s pre-squeeze; use >= {d.presqueeze_time:g} s, "
@@ -209,7 +225,45 @@ class PlannerNode(Node):
             intervals=request.intervals or d.intervals, max_iter=d.max_iter,
         )  # fmt: skip
         start_delay = request.start_delay if request.start_delay >= 0 else d.start_delay
-        return Request(label, path, request.fp_mode or d.fp_mode, options, start_delay, request.publish)
+        return Request(label, path, request.fp_mode or d.fp_mode, options, start_delay, request.publish, scene)
+
+    def _scene(self, text: str) -> Scene:
+        """The request's inline scene (``scene_yaml``), or the node's when it is empty."""
+        if not text.strip():
+            return self.scene
+        if len(text.encode("utf-8")) > MAX_PATH_YAML:
+            raise ConfigError("scene_yaml", f"is {len(text.encode('utf-8'))} bytes, more than {MAX_PATH_YAML}")
+        try:
+            doc = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError("scene_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
+        if not isinstance(doc, dict):
+            raise ConfigError("scene_yaml", "must be a scene YAML mapping (box, palms, friction, robots, limits)")
+        try:
+            return scene_from_dict(doc, "scene_yaml")
+        except ConfigError as exc:
+            raise ConfigError("scene_yaml", str(exc)) from None
+
+    def _replan(self, request: PlanGrasp.Request, scene: Scene) -> Request:
+        """A re-plan from the last published plan at ``replan_at``, stamped at its stamp + replan_at."""
+        if self._last is None:
+            raise ConfigError("replan_at", "no plan has been published yet to re-plan from; send a fresh request "
+                              "(replan_at < 0) with publish true first")  # fmt: skip
+        old, stamp = self._last
+        if request.path_yaml.strip() or request.motion.strip() not in ("", old.motion):
+            raise ConfigError("motion", f"a re-plan follows the last published plan's path ({old.motion!r}); leave "
+                              "motion and path_yaml empty")  # fmt: skip
+        if request.intervals:
+            raise ConfigError("intervals", "a re-plan keeps the last plan's remaining intervals; leave it 0")
+        start = start_at(old, request.replan_at, "replan_at")
+        p = old.params
+        options = PlanOptions(
+            friction_model=request.friction_model or p.friction_model, k1=request.k1 if request.k1 >= 0 else p.k1,
+            k2=request.k2 if request.k2 >= 0 else p.k2, max_iter=self.defaults.max_iter,
+        )  # fmt: skip
+        new_stamp = (RclTime.from_msg(stamp) + Duration(seconds=request.replan_at)).to_msg()
+        return Request(f"{old.motion} from T = {request.replan_at:.3f} s", Path.from_dict(old.path, "last plan"),
+                       request.fp_mode or old.fp_mode, options, 0.0, request.publish, scene, start, new_stamp)
 
     def _summary(self, req: Request, plan: Plan, stamp: Time) -> str:
         where = f"; published on {PLAN_TOPIC}" if req.publish else ""

@@ -6,6 +6,10 @@ contact channel is affine in (b, a, f_p) (see :mod:`constraints`), each no-slip 
 is a second-order cone, the joint limits bound b, and the time ∫ds/√b is convex. Its
 optimum is the shortest time any motion law on this path can have, with any f_p(t) within
 its bounds; with IPOPT on a convex problem the KKT point is the global optimum.
+
+The coefficient table enters as a parameter, so the solver (whose derivative generation is
+~80 % of a bound's time) is built once per process for each distinct problem structure and
+reused for every path on the same grid.
 """
 
 from __future__ import annotations
@@ -49,6 +53,27 @@ class ConvexBound:
         return float(self.t[-1])
 
 
+_SOLVERS: dict[tuple[int, int, bytes], ca.Function] = {}  # bound solvers built in this process
+
+
+def _solver(nlp: dict[str, ca.SX]) -> ca.Function:
+    """IPOPT for ``nlp``, built once per distinct problem.
+
+    Two problems are the same when their cost and rows agree at a fixed pseudo-random point
+    (x, p): any constant that differs between them (grid, cone weights, scale) changes that
+    fingerprint, for a few ms instead of the ~0.25 s of building the solver.
+    """
+    nx, n_p = nlp["x"].numel(), nlp["p"].numel()
+    probe = np.random.default_rng(1).uniform(0.5, 1.5, nx + n_p)
+    f, g = ca.Function("bound_nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])(probe[:nx], probe[nx:])
+    key = (nx, n_p, np.r_[float(f), np.asarray(g).ravel()].tobytes())
+    if key not in _SOLVERS:
+        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9,
+                "ipopt.max_iter": 500}  # fmt: skip
+        _SOLVERS[key] = ca.nlpsol("bound", "ipopt", nlp, opts)
+    return _SOLVERS[key]
+
+
 def convex_bound(coeffs: PathCoefficients, constraints: PathConstraints) -> ConvexBound:
     """Solve the jerk-free minimum-time problem (k1 = k2 = 0, variable f_p) on the coefficient grid."""
     t0 = time.perf_counter()
@@ -59,20 +84,21 @@ def convex_bound(coeffs: PathCoefficients, constraints: PathConstraints) -> Conv
     c = ca.SX.sym("c", m)  # c ≤ √b: the epigraph trick that keeps the time convex
     a = ca.SX.sym("a", m - 1)
     fp = ca.SX.sym("fp", m)
+    table = [[ca.SX.sym(f"{k}{i}", m) for i in range(coeffs.fb.shape[1])] for k in ("fb", "fa", "fc", "ff")]
     a_node = ca.vertcat(a, a[-1])  # the last node sees the last segment's deceleration
     g, lbg, ubg = [b[1:] - b[:-1] - 2 * ds * a], [np.zeros(m - 1)], [np.zeros(m - 1)]
     g.append(c**2 - b)
     lbg.append(np.full(m, -np.inf))
     ubg.append(np.zeros(m))
-    ch = affine_channels(coeffs.fb.T, coeffs.fa.T, coeffs.fc.T, coeffs.ff.T, b, a_node, fp)
+    ch = affine_channels(*table, b, a_node, fp)
     friction = constraints.friction.grid_rows(ch, m)
     g += friction.expr
     lbg.append(friction.lo)
     ubg.append(friction.hi)
     t_seg = 2 * ds / (c[:-1] + c[1:] + 1e-9)
-    nlp = {"x": ca.vertcat(b, c, a, fp), "f": ca.sum1(t_seg), "g": ca.vertcat(*g)}
-    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9, "ipopt.max_iter": 500}
-    solver = ca.nlpsol("bound", "ipopt", nlp, opts)
+    p = ca.vertcat(*(col for part in table for col in part))
+    solver = _solver({"x": ca.vertcat(b, c, a, fp), "p": p, "f": ca.sum1(t_seg), "g": ca.vertcat(*g)})
+    p_val = np.concatenate([getattr(coeffs, k).T.ravel() for k in ("fb", "fa", "fc", "ff")])
     sq = constraints.squeeze
     lbx = np.r_[np.zeros(m), np.zeros(m), np.full(m - 1, -np.inf), np.full(m, sq.fp_min)]
     # The joint speeds bound b alone; the squeeze bounds are bounds on f_p.
@@ -81,7 +107,7 @@ def convex_bound(coeffs: PathCoefficients, constraints: PathConstraints) -> Conv
         ubx[k] = 0.0
         ubx[m + k] = 0.0
     x0 = np.r_[np.full(m, 0.01), np.full(m, 0.1), np.zeros(m - 1), np.full(m, sq.fp_max)]
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
+    sol = solver(x0=x0, p=p_val, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))
     w = np.asarray(sol["x"]).ravel()
     bb, cc, aa, ff = w[:m], w[m : 2 * m], w[2 * m : 3 * m - 1], w[3 * m - 1 :]
     cc = np.sqrt(np.maximum(bb, 0.0))

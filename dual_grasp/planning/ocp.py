@@ -95,7 +95,10 @@ class OcpGuess:
 
 @dataclass(frozen=True)
 class OcpResult:
-    """Raw optimum: the jerk profile of [s, f_p] and the solver's report."""
+    """Raw optimum: the jerk profile of [s, f_p] and the solver's report.
+
+    ``stages`` are (stage, IPOPT iterations, wall time in s) of every IPOPT run behind it.
+    """
 
     profile: JerkProfile
     objective: float
@@ -104,6 +107,7 @@ class OcpResult:
     iterations: int
     wall_time_s: float
     raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g; the rows kept
+    stages: tuple[tuple[str, int, float], ...] = ()
 
 
 def interval_cost(setup: OcpSetup) -> Callable[[Any, Any, Any, Any], Any]:
@@ -269,5 +273,6 @@ class ReducedOcp:
             iterations=int(stats["iter_count"]),
             wall_time_s=wall,
             raw={**{k: np.asarray(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}, "keep": self.points.keep},
+            stages=((what, int(stats["iter_count"]), wall),),
         )
 

@@ -283,8 +283,14 @@ def plan_grasp(
     """
     opts = options or PlanOptions()
     say = progress or (lambda _msg: None)
-    t_start = time.perf_counter()
+    clock = [time.perf_counter()]
+
+    def lap() -> float:
+        clock.append(time.perf_counter())
+        return clock[-1] - clock[-2]
+
     prob = prepare(scene, path, mode, opts, start)
+    t_coeffs = lap()
     setup, coeffs, constraints, model = prob.setup, prob.coeffs, prob.constraints, prob.model
     n = setup.intervals
     say(f"{path.name}: {mode} f_p, {model} friction, N = {n}; constraint coefficients tabulated at "
@@ -302,11 +308,13 @@ def plan_grasp(
             guess = warm_start(bound, coeffs, constraints, setup, WARM_SLOWDOWN)
         else:
             guess = cold_start(setup, constraints.squeeze)
+    t_bound = lap()
     ocp = ReducedOcp(coeffs, constraints, setup, s_nodes=guess.x[:, 0])
     say(f"OCP built in {ocp.build_time_s:.2f} s ({int(ocp.joints.sum())} of {ocp.joints.size} joint-speed rows "
         "can bind); solving with IPOPT ...")
     # A re-plan's grid already has the running plan's refined switching times: one stage.
     candidates = solve_ocp(ocp, guess, REFINE_PASSES if opts.refine and start is None else 0, say)
+    t_solve = lap()
     res = candidates[0]
     if not res.success and start is not None:
         raise SolverError(
@@ -323,6 +331,11 @@ def plan_grasp(
             "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
         )
     plan = verified_plan(prob, candidates, t_lb, opts, ocp.build_time_s, say)
+    plan.extras["timing"] = {
+        "coefficients_s": t_coeffs, "bound_s": t_bound, "build_s": ocp.build_time_s,
+        "ipopt_s": t_solve - ocp.build_time_s, "sampling_s": lap(), "total_s": clock[-1] - clock[0],
+        "stages": [{"stage": what, "iterations": its, "wall_s": wall} for what, its, wall in candidates[-1].stages],
+    }  # fmt: skip
     if start is not None:
         old = start.plan
         plan.extras["replanned_from"] = {"motion": old.motion, "at": start.t, "t_e": old.t_e,
@@ -330,7 +343,7 @@ def plan_grasp(
                                          "state": start.x.tolist()}  # fmt: skip
     worst = max(plan.extras["recheck"].values())
     say(f"plan verified on {len(plan.samples)} samples (worst constraint ratio {worst:.4f}) "
-        f"in {time.perf_counter() - t_start:.2f} s")  # fmt: skip
+        f"in {plan.extras['timing']['total_s']:.2f} s")  # fmt: skip
     return plan
 
 
@@ -367,7 +380,8 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
             break
         found.append(nxt)
     its, wall = sum(r.iterations for r in runs), sum(r.wall_time_s for r in runs) + rebuild
-    return [dataclasses.replace(r, iterations=its, wall_time_s=wall) for r in found]
+    stages = tuple(st for r in runs for st in r.stages)
+    return [dataclasses.replace(r, iterations=its, wall_time_s=wall, stages=stages) for r in found]
 
 
 def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float | None, opts: PlanOptions,

@@ -146,6 +146,7 @@ class ReducedOcp:
             joints = np.ones((n_points, constraints.joint_speed.qd_max.size), bool)
         self.points = CheckPoints(coeffs, constraints, n, ni, joints)
         self.dv = DecisionVector(mode, n)
+        self._admitted: tuple[OcpGuess, float] | None = None
         self._build_nlp()
         self.build_time_s = time.perf_counter() - t0
 
@@ -199,7 +200,31 @@ class ReducedOcp:
     # --- joint-speed screening ------------------------------------------------------------
     def with_joints(self, joints: np.ndarray) -> ReducedOcp:
         """The same problem with the joint-speed rows ``joints`` ((n_points, 12) bool)."""
-        return ReducedOcp(self.coeffs, self.constraints, self.setup, joints=joints)
+        grown = ReducedOcp(self.coeffs, self.constraints, self.setup, joints=joints)
+        if self._admitted is not None:
+            grown.admit(*self._admitted)
+        return grown
+
+    def admit(self, guess: OcpGuess, window: float) -> None:
+        """Widen the rows of the check points of the intervals starting within ``window`` s to admit ``guess``.
+
+        A re-plan starts at a running plan's exact state (node 0 fixed), and that plan may exceed a
+        row between its own check points by up to the fine-grid tolerance; the new plan cannot
+        leave such a state instantly. So near the start each row may be as far out as ``guess``
+        (the running plan's remainder) is there, and no further; the fine-grid re-check of the
+        result still applies.
+        """
+        self._admitted = (guess, window)
+        w = self.pack(guess)
+        rows = np.asarray(self._point_rows(w))  # (rows per point, n_points)
+        n, keep = self.setup.intervals, self.points.keep
+        starts = np.r_[0.0, np.cumsum(w[:n])[:-1]]
+        near = np.zeros(rows.shape, bool)
+        near[:, starts[self.points.intervals()] < window] = True
+        value, sel = rows.ravel(order="F")[keep], near.ravel(order="F")[keep]
+        at = slice(self._n_gap, self._n_gap + self.points.n_kept)
+        self._lbg[at] = np.where(sel, np.minimum(self._lbg[at], value - 1e-9), self._lbg[at])
+        self._ubg[at] = np.where(sel, np.maximum(self._ubg[at], value + 1e-9), self._ubg[at])
 
     def missing_joints(self, res: OcpResult, tol: float = 1e-6) -> np.ndarray | None:
         """Screened-out joint rows the optimum ``res`` violates: the enlarged ``joints`` mask, or None."""

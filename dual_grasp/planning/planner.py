@@ -78,6 +78,7 @@ class PlanOptions:
 DEFAULT_INTERVALS = 40
 WARM_SLOWDOWN = 1.25  # the jerk limit makes the optimum this much slower than the bound
 REFINE_PASSES = 2  # the second pass re-centres the duration band; a third gained < 0.01 % in trials
+REACTION_TIME = 0.3  # s after T in which a re-plan's rows admit the running plan's own values (ReducedOcp.admit)
 
 
 def _check_request(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> tuple[str, int, float, float]:
@@ -225,6 +226,12 @@ def _check_start(prob: Problem, start: Start, tol: float) -> None:
     if need > fp0 * (1 + tol):
         raise PhysicsError(f"re-plan {where}: with the new scene the friction there needs f_p ≥ {need:.2f} N, more "
                            "than the squeeze, which cannot jump; re-plan earlier or with a smaller change")
+    if prob.setup.mode == "constant":  # f_p cannot rise at all: even at rest the box must be held
+        theta = path.theta(np.linspace(s0, 1.0, 51))
+        rest = max(grasp.static_fp_min(prob.scene, prob.model, th) for th in theta)
+        if rest > fp0 * (1 + tol):
+            raise PhysicsError(f"re-plan {where}: holding the new scene's box at rest on the rest of the path needs "
+                               f"f_p ≥ {rest:.2f} N, more than the constant squeeze; re-plan in variable f_p mode")
 
 
 def _interior(opts: PlanOptions, n: int) -> int:
@@ -235,7 +242,9 @@ def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions, start: Start
     """Validate a request and tabulate its constraint coefficients (IK, reachability).
 
     With ``start`` the problem starts at the running plan's state (:func:`start_at`) on the running
-    plan's remaining intervals (:func:`remaining_grid`), whose switching times it keeps in shape.
+    plan's remaining intervals (:func:`remaining_grid`), whose switching times it keeps in shape,
+    checked at as many points per interval as the running plan was: after the first interval the
+    check points are the running plan's, so its remainder is a feasible guess.
     """
     grid = None
     if start is not None:
@@ -247,8 +256,9 @@ def prepare(scene: Scene, path: Path, mode: str, opts: PlanOptions, start: Start
                               f"T = {start.t:.3f} s (at least 4 are needed); re-plan earlier")  # fmt: skip
         opts = dataclasses.replace(opts, intervals=grid.size)
     model, n, k1, k2 = _check_request(scene, path, mode, opts)
+    interior = _interior(opts, n if start is None else start.profile.u.shape[0])
     coeffs = path_coefficients(scene, path, np.linspace(0.0, 1.0, opts.grid_points))
-    setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=_interior(opts, n), max_iter=opts.max_iter,
+    setup = OcpSetup(mode=mode, intervals=n, k1=k1, k2=k2, interior=interior, max_iter=opts.max_iter,
                      start=None if start is None else start.x, grid=grid)  # fmt: skip
     prob = Problem(scene, path, model, setup, coeffs, path_constraints(scene, model, coeffs))
     if start is not None:
@@ -310,6 +320,8 @@ def plan_grasp(
             guess = cold_start(setup, constraints.squeeze)
     t_bound = lap()
     ocp = ReducedOcp(coeffs, constraints, setup, s_nodes=guess.x[:, 0])
+    if start is not None and opts.warm_start:
+        ocp.admit(guess, REACTION_TIME)
     say(f"OCP built in {ocp.build_time_s:.2f} s ({int(ocp.joints.sum())} of {ocp.joints.size} joint-speed rows "
         "can bind); solving with IPOPT ...")
     # A re-plan's grid already has the running plan's refined switching times: one stage.
@@ -317,12 +329,15 @@ def plan_grasp(
     t_solve = lap()
     res = candidates[0]
     if not res.success and start is not None:
+        fp0 = start.x[0, 1]
+        why = (f"the constant squeeze f_p = {fp0:.2f} N cannot hold the new box" if mode == "constant" else
+               f"the squeeze cannot rise fast enough (|f⃛_p| ≤ {constraints.jerk.u_max[1]:g} N s⁻³ from f_p = "
+               f"{fp0:.2f} N) for the friction")  # fmt: skip
         raise SolverError(
             res.status,
             f"no motion from the state at T = {start.t:.3f} s of the running plan meets the new scene's constraints "
-            f"(IPOPT, {res.iterations} iterations): the squeeze cannot rise fast enough (|f⃛_p| ≤ "
-            f"{constraints.jerk.u_max[1]:g} N s⁻³ from f_p = {start.x[0, 1]:.2f} N) for the friction the motion "
-            "in progress needs, or the path cannot be slowed in time; re-plan earlier or with a smaller change",
+            f"(IPOPT, {res.iterations} iterations): {why} while the motion in progress slows down; re-plan earlier "
+            "or with a smaller change",
         )
     if not res.success:
         raise SolverError(

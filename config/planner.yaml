@@ -2,6 +2,7 @@
 #   planner_node --ros-args --params-file config/planner.yaml [-p name:=value]
 #   ros2 run dual_grasp planner_node --ros-args --params-file config/planner.yaml
 # A PlanGrasp request overrides each of these per call (empty / negative / 0 = use these).
+# Its scene_yaml replaces the scene for one request; replan_at >= 0 re-plans from the last published plan.
 planner_node:
   ros__parameters:
     scene_file: ""            # scene YAML (box, palms, friction, robots, limits); "" = shipped config/scene.yaml

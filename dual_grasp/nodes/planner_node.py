@@ -107,6 +107,24 @@ class Request:
     stamp: Time | None = None  # a re-plan's stamp: the last plan's + replan_at
 
 
+def inline_yaml(field: str, text: str, smaller: str) -> object:
+    """A request's inline YAML, read with the safe loader after a size check.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``field`` when the text exceeds ``MAX_PATH_YAML`` bytes (``smaller`` says what to send
+        instead) or is not YAML.
+    """
+    size = len(text.encode("utf-8"))
+    if size > MAX_PATH_YAML:
+        raise ConfigError(field, f"is {size} bytes, more than {MAX_PATH_YAML}; {smaller}")
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(field, f"not valid YAML ({str(exc).splitlines()[0]})") from None
+
+
 class PlannerNode(Node):
     """Serves ``/planner/plan_grasp`` and publishes plans on ``/dual_grasp/plan``."""
 
@@ -198,13 +216,8 @@ class PlannerNode(Node):
         if request.motion.strip():
             path, label = motion_path(request.motion.strip()), request.motion.strip()
         elif request.path_yaml.strip():
-            if len(request.path_yaml.encode("utf-8")) > MAX_PATH_YAML:
-                raise ConfigError("path_yaml", f"is {len(request.path_yaml.encode('utf-8'))} bytes, more than "
-                                  f"{MAX_PATH_YAML}; send a path of at most {MAX_CONTROL_POINTS} control points")
-            try:
-                doc = yaml.safe_load(request.path_yaml)
-            except yaml.YAMLError as exc:
-                raise ConfigError("path_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
+            doc = inline_yaml("path_yaml", request.path_yaml, f"send a path of at most {MAX_CONTROL_POINTS} control "
+                              "points")  # fmt: skip
             path = Path.from_dict(doc, "path_yaml")
             label = f"path_yaml:{path.name}"
             if len(path.position_control_points) > MAX_CONTROL_POINTS:
@@ -231,12 +244,7 @@ class PlannerNode(Node):
         """The request's inline scene (``scene_yaml``), or the node's when it is empty."""
         if not text.strip():
             return self.scene
-        if len(text.encode("utf-8")) > MAX_PATH_YAML:
-            raise ConfigError("scene_yaml", f"is {len(text.encode('utf-8'))} bytes, more than {MAX_PATH_YAML}")
-        try:
-            doc = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError("scene_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
+        doc = inline_yaml("scene_yaml", text, "send only the scene's own sections")
         if not isinstance(doc, dict):
             raise ConfigError("scene_yaml", "must be a scene YAML mapping (box, palms, friction, robots, limits)")
         try:

@@ -7,7 +7,8 @@ re-check ratio and, next to it, the plain formulation (:mod:`dual_grasp.planning
 state, RK4, node-only constraints, cold start) at N = 60 on the same path. Then re-plans: from
 T = 0.1, 0.25, 0.4 × t_e of each variable- and constant-mode plan with the box mass × 0.8 and
 × 1.2, the wall time, the IPOPT time and iterations, and the state jump at T (≤ 1e-9). Ends with
-the medians and worst cases against the targets.
+the medians and worst cases against the targets. 'cpu' is the process CPU time of the same calls:
+on a shared, overloaded machine it is close to what the wall time would be on an idle one.
 
     python benchmarks/speed_bench.py [--random 10] [--seed 17] [--repeat 3] [--no-plain]
         [--friction paper|limit_surface] [--json out.json]
@@ -96,11 +97,22 @@ def median_of(runs: list[Plan], key: str) -> float:
     return statistics.median(p.extras["timing"][key] for p in runs)
 
 
+def timed(repeat: int, call: Callable[[], Plan]) -> tuple[list[Plan], float]:
+    """``repeat`` results of ``call`` and the median process CPU time of one call (s)."""
+    runs, cpu = [], []
+    for _ in range(repeat):
+        c0 = time.process_time()
+        runs.append(call())
+        cpu.append(time.process_time() - c0)
+    return runs, statistics.median(cpu)
+
+
 def fresh(scene: Scene, path: Path, mode: str, repeat: int, opts: PlanOptions) -> dict[str, Any]:
     """Median phase times of ``repeat`` fresh plans, with the last plan's figures."""
-    runs = [plan_grasp(scene, path, mode, opts) for _ in range(repeat)]
+    runs, cpu = timed(repeat, lambda: plan_grasp(scene, path, mode, opts))
     plan = runs[-1]
     row: dict[str, Any] = {key: median_of(runs, key) for key in PHASES}
+    row["cpu_s"] = cpu
     row.update(path=path.name, mode=mode, objective=plan.objective, t_e=plan.t_e,
                worst=max(plan.extras["recheck"].values()),
                joint=max(v for k, v in plan.extras["recheck"].items() if "joint" in k),
@@ -113,13 +125,13 @@ def plain(scene: Scene, path: Path, mode: str, opts: PlanOptions) -> dict[str, A
     """The plain formulation at N = PLAIN_INTERVALS: wall time (build + solve), objective, worst ratio."""
     prob = prepare(scene, path, mode, opts)
     setup = dataclasses.replace(prob.setup, intervals=PLAIN_INTERVALS)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ocp = PlainOcp(scene, path, prob.coeffs, prob.constraints, setup)
     res = ocp.solve()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     worst = max(sample_plan(prob, res, setup, None, opts.max_dt, 0.0).extras["recheck"].values())
-    return {"plain_s": wall, "plain_obj": res.objective, "plain_iter": res.iterations, "plain_worst": worst,
-            "plain_status": res.status}  # fmt: skip
+    return {"plain_s": wall, "plain_cpu_s": cpu, "plain_obj": res.objective, "plain_iter": res.iterations,
+            "plain_worst": worst, "plain_status": res.status}  # fmt: skip
 
 
 def replans(scene: Scene, plan: Plan, repeat: int, opts: PlanOptions) -> list[dict[str, Any]]:
@@ -132,14 +144,14 @@ def replans(scene: Scene, plan: Plan, repeat: int, opts: PlanOptions) -> list[di
             changed = dataclasses.replace(scene, mass=factor * scene.mass)
             row: dict[str, Any] = {"path": plan.motion, "mode": plan.fp_mode, "at": start.t, "mass": factor}
             try:
-                runs = [plan_grasp(changed, path, plan.fp_mode, opts, start=start) for _ in range(repeat)]
+                runs, cpu = timed(repeat, lambda c=changed, st=start: plan_grasp(c, path, plan.fp_mode, opts, start=st))
             except DualGraspError as exc:
                 row["refused"] = str(exc)
                 rows.append(row)
                 continue
             new = runs[-1].samples
             got = np.array([[new.s[0], new.f_p[0]], [new.sd[0], new.fpd[0]], [new.sdd[0], new.fpdd[0]]])
-            row.update({key: median_of(runs, key) for key in PHASES}, iterations=runs[-1].solver.iterations,
+            row.update({key: median_of(runs, key) for key in PHASES}, cpu_s=cpu, iterations=runs[-1].solver.iterations,
                        jump=float(np.max(np.abs(got - start.x))), worst=max(runs[-1].extras["recheck"].values()),
                        objective=runs[-1].objective)  # fmt: skip
             rows.append(row)
@@ -169,10 +181,10 @@ def main() -> None:
           "'coef' = constraint-coefficient table, 'bound' = convex bound + warm start, 'ipopt' = all IPOPT stages, "
           "'sample' = sampling + fine-grid re-check, 'total' = plan_grasp wall time; 'its' = IPOPT iterations per "
           "stage; 'jrat' = worst joint-speed ratio (1.0: the joint limit binds)\n")
-    head = (f"{'path':<7}{'mode':<9}{'coef':>6}{'bound':>6}{'build':>6}{'ipopt':>6}{'sample':>7}{'total':>7}"
+    head = (f"{'path':<7}{'mode':<9}{'coef':>6}{'bound':>6}{'build':>6}{'ipopt':>6}{'sample':>7}{'total':>7}{'cpu':>6}"
             f"  {'its':<12}{'obj':>9}{'worst':>7}{'jrat':>6}")  # fmt: skip
     if not args.no_plain:
-        head += f"{'plain60 s':>10}{'pl obj':>9}{'obj/pl':>8}{'pl worst':>9}"
+        head += f"{'plain60 s':>10}{'pl cpu':>7}{'pl obj':>9}{'obj/pl':>8}{'pl worst':>9}"
     print(head)
     rows: list[dict[str, Any]] = []
     reps: list[dict[str, Any]] = []
@@ -187,27 +199,31 @@ def main() -> None:
                 continue
             its = "+".join(str(n) for _, n in r["stages"])
             line = (f"{r['path']:<7}{mode:<9}{show(r['coefficients_s'])}{show(r['bound_s'])}{show(r['build_s'])}"
-                    f"{show(r['ipopt_s'])}{r['sampling_s']:7.2f}{r['total_s']:7.2f}  {its:<12}{r['objective']:9.2f}"
+                    f"{show(r['ipopt_s'])}{r['sampling_s']:7.2f}{r['total_s']:7.2f}{show(r['cpu_s'])}  {its:<12}"
+                    f"{r['objective']:9.2f}"
                     f"{r['worst']:7.3f}{r['joint']:6.2f}")  # fmt: skip
             if not args.no_plain:
                 r.update(plain(scene, path, mode, opts))
-                line += (f"{r['plain_s']:10.1f}{r['plain_obj']:9.2f}{r['objective'] / r['plain_obj']:8.4f}"
-                         f"{r['plain_worst']:9.4f}")  # fmt: skip
+                line += (f"{r['plain_s']:10.1f}{r['plain_cpu_s']:7.1f}{r['plain_obj']:9.2f}"
+                         f"{r['objective'] / r['plain_obj']:8.4f}{r['plain_worst']:9.4f}")  # fmt: skip
             print(line, flush=True)
             if not args.no_replan:
                 reps += replans(scene, r["plan"], args.repeat, opts)
             rows.append({k: v for k, v in r.items() if k != "plan"})
     ok = [r for r in rows if "failed" not in r]
-    print("\nfresh plans, plan_grasp wall time:", spread([r["total_s"] for r in ok]))
+    print("\nfresh plans, plan_grasp wall time:", spread([r["total_s"] for r in ok]), "; CPU time:",
+          spread([r["cpu_s"] for r in ok]))
     for mode in MODES:
-        print(f"  {mode:<9}", spread([r["total_s"] for r in ok if r["mode"] == mode]))
+        print(f"  {mode:<9}", spread([r["total_s"] for r in ok if r["mode"] == mode]), "; CPU time:",
+              spread([r["cpu_s"] for r in ok if r["mode"] == mode]))
     iters = [r["iterations"] for r in ok]
     print("  IPOPT alone:", spread([r["ipopt_s"] for r in ok]),
           f"; iterations median {statistics.median(iters):.0f}, max {max(iters)}")
     print(f"  fine-grid re-check passed: {sum(r['worst'] <= 1.01 for r in ok)} of {len(ok)}; joint-speed limit binding "
           f"(ratio >= 0.99) in {sum(r['joint'] >= 0.99 for r in ok)}")
     if not args.no_plain:
-        print("  plain at N = 60:", spread([r["plain_s"] for r in ok]),
+        print("  plain at N = 60:", spread([r["plain_s"] for r in ok]), "; CPU time:",
+              spread([r["plain_cpu_s"] for r in ok]),
               f"; objective ratio ours/plain {min(r['objective'] / r['plain_obj'] for r in ok):.4f}"
               f"-{max(r['objective'] / r['plain_obj'] for r in ok):.4f}")
     if reps:
@@ -217,7 +233,8 @@ def main() -> None:
         for factor in MASS_FACTORS:
             sel = [r for r in done if r["mass"] == factor]
             if sel:
-                print(f"  mass × {factor:g}: plan_grasp", spread([r["total_s"] for r in sel]), "; IPOPT",
+                print(f"  mass × {factor:g}: plan_grasp", spread([r["total_s"] for r in sel]), "; CPU time:",
+                      spread([r["cpu_s"] for r in sel]), "; IPOPT",
                       spread([r["ipopt_s"] for r in sel]),
                       f"; iterations median {statistics.median(r['iterations'] for r in sel):.0f}")
         if done:

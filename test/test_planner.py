@@ -8,6 +8,7 @@ straight-line paths, by finite differences of the sampled trajectory, and metamo
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import casadi as ca
@@ -21,6 +22,7 @@ from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path, motion_path
 from dual_grasp.planning import Plan, PlanOptions, plan_grasp
+from dual_grasp.planning import bound as bound_module
 from dual_grasp.planning.bound import convex_bound, warm_start
 from dual_grasp.planning.ocp import ReducedOcp
 from dual_grasp.planning.plain import dh_fk_casadi
@@ -299,11 +301,14 @@ def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
     np.testing.assert_allclose(hess, np.triu(fd), atol=1e-6 * np.abs(fd).max())
 
 
+@pytest.mark.parametrize("shaped", [False, True])
 @pytest.mark.parametrize("mode", ["constant", "variable"])
-def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode):
-    """The assembled (g, ∂g/∂w) equals CasADi's automatic Jacobian of the same constraint function."""
+def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode, shaped):
+    """The assembled (g, ∂g/∂w) equals CasADi's automatic Jacobian of the same constraint function,
+    also with duration ties of a non-uniform grid shape (a re-plan's)."""
     prob, guess = _small_ocp(scene, mode)
-    ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
+    setup = dataclasses.replace(prob.setup, grid=np.linspace(1.0, 2.0, prob.setup.intervals) if shaped else None)
+    ocp = ReducedOcp(prob.coeffs, prob.constraints, setup, s_nodes=guess.x[:, 0])
     w0 = ocp.pack(guess) + 1e-3 * np.random.default_rng(2).standard_normal(ocp.pack(guess).size)
     g_fun = ocp._solver.get_function("nlp_g")
     w = ca.MX.sym("w", w0.size)
@@ -330,3 +335,17 @@ def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     fixed = solve_ocp(bare, guess, 0, lambda _msg: None)[-1]
     assert bare.missing_joints(fixed) is None, "after re-solving no joint row of any point is violated"
     assert fixed.objective == pytest.approx(a.objective, rel=1e-4)
+
+
+def test_the_bound_solver_built_once_serves_other_paths_and_tells_models_apart(scene):
+    """A bound solved with a solver built for another path equals one from a fresh build, and a
+    friction model with other cones gets its own solver (a lower bound: paper's conditions are laxer)."""
+    probs = {m: prepare(scene, motion_path(m), "variable", PlanOptions()) for m in ("3d1", "6d1")}
+    bound_module._SOLVERS.clear()
+    fresh = convex_bound(probs["6d1"].coeffs, probs["6d1"].constraints).t_lb
+    convex_bound(probs["3d1"].coeffs, probs["3d1"].constraints)
+    assert len(bound_module._SOLVERS) == 1  # same structure: one solver
+    assert convex_bound(probs["6d1"].coeffs, probs["6d1"].constraints).t_lb == pytest.approx(fresh, rel=1e-9)
+    paper = prepare(scene, motion_path("6d1"), "variable", PlanOptions(friction_model="paper"))
+    assert convex_bound(paper.coeffs, paper.constraints).t_lb <= fresh + 1e-6
+    assert len(bound_module._SOLVERS) == 2

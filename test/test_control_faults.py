@@ -150,3 +150,13 @@ def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, pla
     assert m["recorded_after_fault"] >= 1.0
     after = res.t > res.t_fault + m["stop_time"]
     assert np.abs(res.qd[after]).max() < 0.02
+
+
+def test_a_stop_during_the_pre_squeeze_leaves_the_box_on_its_support(scene, plan):
+    """Both arms stopped part-way through the squeeze ramp (a protective stop 2.2 s before s = 0): the palms
+    squeeze too little to carry the box and do not move, so the box stays where it stood, as on a table."""
+    res = run_closed_loop(plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs(["protective_stop:left@-2.2"]))
+    assert res.metrics["aborted"] == 1.0
+    assert res.f_n_true[-1].max() < scene.mass * 9.81 / (2 * scene.mu), "stopped before the squeeze can carry it"
+    assert np.linalg.norm(res.object_pos[-1] - res.object_pos[0]) < 1e-3

@@ -24,6 +24,9 @@ from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 
+LIFT_SPEED = 1e-3
+"""rad/s: a joint of either arm faster than this moves the box off its support (:meth:`Simulator.palms_squeeze`)."""
+
 __all__ = ["Readings", "Simulator", "SimulatorWarning"]
 
 
@@ -140,16 +143,23 @@ class Simulator:
         return bool(self.data.eq_active[self._support])
 
     def palms_squeeze(self) -> bool:
-        """True when both palms press on the box with at least the plan's least squeeze (``limits.fp_min``, true
-        contact forces).
+        """True when the palms take the box off its support: both press on it with at least the plan's least
+        squeeze (``limits.fp_min``, true contact forces), and either squeeze enough to carry its weight by
+        friction, 2·μ·f_N ≥ m_b·g with the rubber's true μ, or the arms are moving it.
 
-        The support behaves like a table: it lets go once the arms squeeze the box (then whatever the squeeze
-        holds, the box does; at too little squeeze it slips, as it would off a table), and keeps the box when
-        they do not (a controller that never started or aborted in its pre-squeeze), instead of letting go on
-        the clock alone."""
+        The support behaves like a table: the box leaves it once the arms squeeze and lift it (at too little
+        squeeze it slips out of the palms, as it would off a table), and stays on it when they do not lift it —
+        a controller that never started, or stopped part-way through its pre-squeeze ramp with the arms at
+        rest — instead of letting go on the clock alone. The weight test is the sliding one without torsion,
+        the weaker condition, so it never holds back a plan whose f_p(0) holds the box.
+        """
         R_0l = self.object_pose()[:3, :3] @ self.scene.R_bl
-        return all(sign * float(R_0l[:, 2] @ self._contact(side)[0][:3]) >= self.scene.fp_min
-                   for sign, side in ((1.0, "left"), (-1.0, "right")))
+        f_n = [sign * float(R_0l[:, 2] @ self._contact(side)[0][:3]) for sign, side in ((1.0, "left"), (-1.0, "right"))]
+        if min(f_n) < self.scene.fp_min:
+            return False
+        carry = self.scene.mass * float(np.linalg.norm(self.scene.g_vec)) / (2.0 * self.scene.mu)
+        moving = any(float(np.abs(self.data.qvel[self._dadr[s]]).max()) > LIFT_SPEED for s in SIDES)
+        return min(f_n) >= carry or moving
 
     def tool(self, side: str) -> tuple[float, np.ndarray]:
         """Mass (kg) and centre of mass ((3,) m, TCP frame) of what hangs below one F/T sensor (palm and pad)."""

@@ -148,8 +148,8 @@ class AdmittanceNode(Node):
         self._running = dict.fromkeys(SIDES, True)  # robot_program_running; True until a driver says otherwise
         self._scaling = dict.fromkeys(SIDES, 1.0)
         self._partner: tuple[State, str, float] | None = None  # the other controller's state, reason, stamp (s)
-        self._partner_rx = -math.inf  # steady time of its last command or state
         self._partner_js_rx = -math.inf  # steady time of the other arm's last joint state
+        self._partner_js_unanswered = -math.inf  # ... of its first one since the other controller's last message
         self._partner_q: tuple[np.ndarray, float] | None = None  # the other arm's newest joint angles, stamp
         self._partner_qd: np.ndarray | None = None
         self.dt = 1.0 / rate
@@ -262,10 +262,14 @@ class AdmittanceNode(Node):
 
     def _on_partner_state(self, msg: AdmittanceState) -> None:
         self._partner = (State(msg.state), msg.reason, _seconds(msg.header.stamp))
-        self._partner_rx = time.monotonic()
+        self._partner_answered()
 
     def _on_partner_command(self, _data: bytes) -> None:
-        self._partner_rx = time.monotonic()
+        self._partner_answered()
+
+    def _partner_answered(self) -> None:
+        """The other controller spoke: the other arm's joint states it has not answered start again from the next."""
+        self._partner_js_unanswered = math.nan
 
     def _on_partner_joints(self, data: bytes) -> None:
         """The other arm's joint angles, and their rate from the previous ones (a fail-safe stop follows them)."""
@@ -275,6 +279,8 @@ class AdmittanceNode(Node):
         except (ValueError, IndexError, struct.error, UnicodeDecodeError):
             return
         self._partner_js_rx = time.monotonic()
+        if math.isnan(self._partner_js_unanswered):
+            self._partner_js_unanswered = self._partner_js_rx
         t = t_ns * 1e-9
         if self._partner_q is not None and t > self._partner_q[1]:
             self._partner_qd = (q - self._partner_q[0]) / (t - self._partner_q[1])
@@ -286,9 +292,11 @@ class AdmittanceNode(Node):
             return None
         partner = self._partner
         # the other controller's silence against its own arm's readings, both as received here: it steps on each
-        # joint state of its arm, so readings that come without its commands are its silence; a stalled
-        # simulator, or this process descheduled, delays both alike
-        age = math.inf if partner is None else min(t - partner[2], self._partner_js_rx - self._partner_rx)
+        # joint state of its arm, so readings that keep coming without its commands are its silence. Counted from
+        # the first reading after its last message, not from that message: after a stall of the drivers (or of
+        # this process) the readings come back in a burst, and the other controller has had no time to answer them
+        unanswered = self._partner_js_rx - self._partner_js_unanswered
+        age = math.inf if partner is None else min(t - partner[2], unanswered if unanswered >= 0 else 0.0)
         fresh = self._partner_q is not None and t - self._partner_q[1] <= self.ctrl.gains.stale_timeout
         return Peers(program_running=(self._running["left"], self._running["right"]),
                      speed_scaling=(self._scaling["left"], self._scaling["right"]),

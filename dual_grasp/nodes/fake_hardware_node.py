@@ -5,10 +5,10 @@ At start-up it builds the scene with the box on its support at the start of the 
 takes it), so it offers the drivers' topics and services before any plan, as a real driver does from
 its start: in realtime it streams at rest from the start of :meth:`FakeHardwareNode.spin`. The first
 ``/dual_grasp/plan`` rebuilds the scene at its start (the arms' q(0), the box pose) if the scene stands
-elsewhere ("moved the arms to the plan's start"; the clock runs on): a plan of another path, or arms
-that crept while streaming at rest (the simulated velocity servo holds no position: about 0.8 mm/s).
+elsewhere ("moved the arms to the plan's start"; the clock runs on), e.g. a plan of another path.
 The support is removed when the node's clock reaches the plan's stamp (s = 0, i.e. after the
-controllers' pre-squeeze) once both palms squeeze the box. In lockstep nothing is stepped before the
+controllers' pre-squeeze) once the palms take the box off it (:meth:`dual_grasp.sim.Simulator.palms_squeeze`).
+In lockstep nothing is stepped before the
 first plan (the lockstep clock only advances as the controllers answer, and the plan's stamp is on
 that clock: sim time 0 is the plan's arrival, as before); the services answer and
 ``robot_program_running`` is latched meanwhile. Every 2 ms step it publishes ``/clock``,

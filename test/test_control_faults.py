@@ -14,7 +14,7 @@ from dual_grasp.app.closed_loop import run_closed_loop
 from dual_grasp.control.admittance import AdmittanceController, Peers, State
 from dual_grasp.control.filter import LowPass, lowpass
 from dual_grasp.control.gains import load_gains
-from dual_grasp.control.supervisor import HALT, frame_fault, peer_fault
+from dual_grasp.control.supervisor import HALT, Unanswered, frame_fault, peer_fault
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.path import Path
 from dual_grasp.planning import PlanOptions, plan_grasp
@@ -160,3 +160,18 @@ def test_a_stop_during_the_pre_squeeze_leaves_the_box_on_its_support(scene, plan
     assert res.metrics["aborted"] == 1.0
     assert res.f_n_true[-1].max() < scene.mass * 9.81 / (2 * scene.mu), "stopped before the squeeze can carry it"
     assert np.linalg.norm(res.object_pos[-1] - res.object_pos[0]) < 1e-3
+
+
+def test_unanswered_readings_count_from_the_first_after_the_partners_last_message():
+    u = Unanswered()
+    u.reading(0.000)
+    assert math.isinf(u.age), "readings and never a message: silent"
+    u.answered()
+    for k in range(1, 49):  # a 96 ms stall, then its readings in a burst 0.1 ms apart: not yet answerable
+        u.reading(0.100 + 1e-4 * k)
+    assert u.age < 0.005
+    u.answered()
+    assert u.age == 0.0
+    for k in range(1, 20):  # a dead controller: its arm's readings keep coming every 2 ms, no message
+        u.reading(0.2 + 0.002 * k)
+    assert u.age == pytest.approx(0.036)

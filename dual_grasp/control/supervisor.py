@@ -85,6 +85,37 @@ class Peers:
     partner_qd: np.ndarray | None = None
 
 
+class Unanswered:
+    """How long the other controller has left its arm's readings unanswered, on the clock of their arrival here.
+
+    It steps on each joint state of its arm, so readings of its arm that keep coming without a message of its
+    own are its silence. Counted from the first reading after its last message, not from that message: after
+    a stall of the drivers (or of this process) the readings come back in a burst that the other controller
+    has had no time to answer yet (a 96 ms stall made a live controller look 48 ms silent).
+    """
+
+    def __init__(self) -> None:
+        self.last_reading = -math.inf  # s, arrival of the other arm's newest joint state
+        self.first_reading = -math.inf  # s, arrival of the first one since the other controller's last message
+
+    def answered(self) -> None:
+        """A message (command or state) of the other controller arrived."""
+        self.first_reading = math.nan
+
+    def reading(self, t: float) -> None:
+        """A joint state of the other arm arrived at ``t`` (s, steady clock)."""
+        self.last_reading = t
+        if math.isnan(self.first_reading):
+            self.first_reading = t
+
+    @property
+    def age(self) -> float:
+        """s of readings left unanswered (0 when the last message came after the last reading; inf when the
+        other controller has never spoken and its arm's readings come)."""
+        d = self.last_reading - self.first_reading
+        return d if d >= 0 else 0.0
+
+
 def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bool, bool]:
     """Why the grasp must halt because of the robots or the other controller ("" if it need not).
 

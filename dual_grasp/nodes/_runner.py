@@ -13,6 +13,7 @@ parameter, unreadable scene or params file) ends it with one log line and exit c
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -81,6 +82,21 @@ def _sections_warning(node: Node, files: dict[str, dict]) -> str | None:
             f"parameters are defaults: rename the node with -r __node:=<section> or add a '{node.get_name()}:' section")
 
 
+def freeze_heap(collect: bool = False) -> None:
+    """Move every object alive now out of the cyclic garbage collector's reach (``gc.freeze``), after a full
+    collection if ``collect``.
+
+    A full collection traverses every container object of rclpy, MuJoCo, numpy and the node: 60-80 ms on this
+    VM, which the collector starts by itself every so many allocations, a stall of a 500 Hz loop (a 96 ms
+    late step of the realtime fake hardware made a controller abort). What a node builds at start-up and at
+    a plan lives as long as the node or the plan, so it need not be traversed; the few objects of a step are
+    freed by their reference counts as before.
+    """
+    if collect:
+        gc.collect()
+    gc.freeze()
+
+
 def run_node(
     factory: Callable[[], Node],
     args: Sequence[str] | None = None,
@@ -138,6 +154,7 @@ def run_node(
     code = EXIT_OK
     try:
         node = factory()
+        freeze_heap(collect=True)
         if (warning := _sections_warning(node, files)) is not None:
             node.get_logger().warning(warning)
         spinner = executor()

@@ -63,12 +63,13 @@ from std_msgs.msg import Bool, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from dual_grasp.control import AdmittanceController, Peers, State, load_gains
+from dual_grasp.control.supervisor import Unanswered
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
-from dual_grasp.nodes._runner import run_node
+from dual_grasp.nodes._runner import freeze_heap, run_node
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.interfaces import (
     LATCHED_QOS,
@@ -148,8 +149,7 @@ class AdmittanceNode(Node):
         self._running = dict.fromkeys(SIDES, True)  # robot_program_running; True until a driver says otherwise
         self._scaling = dict.fromkeys(SIDES, 1.0)
         self._partner: tuple[State, str, float] | None = None  # the other controller's state, reason, stamp (s)
-        self._partner_js_rx = -math.inf  # steady time of the other arm's last joint state
-        self._partner_js_unanswered = -math.inf  # ... of its first one since the other controller's last message
+        self._unanswered = Unanswered()  # the other arm's readings its controller has not answered
         self._partner_q: tuple[np.ndarray, float] | None = None  # the other arm's newest joint angles, stamp
         self._partner_qd: np.ndarray | None = None
         self.dt = 1.0 / rate
@@ -226,6 +226,7 @@ class AdmittanceNode(Node):
                 f"{presqueeze:g} s")
             return
         self.ctrl.load_plan(plan, t_start)
+        freeze_heap()  # the plan's reference lives as long as the run: keep it out of the collector's full passes
         self.get_logger().info(f"plan {plan.motion!r} loaded at t = {t:.3f} s: pre-squeeze from "
                                f"t = {t_start - presqueeze:.3f} s, s = 0 at t = {t_start:.3f} s")
         self._zero_sensor()
@@ -268,8 +269,7 @@ class AdmittanceNode(Node):
         self._partner_answered()
 
     def _partner_answered(self) -> None:
-        """The other controller spoke: the other arm's joint states it has not answered start again from the next."""
-        self._partner_js_unanswered = math.nan
+        self._unanswered.answered()
 
     def _on_partner_joints(self, data: bytes) -> None:
         """The other arm's joint angles, and their rate from the previous ones (a fail-safe stop follows them)."""
@@ -278,9 +278,7 @@ class AdmittanceNode(Node):
             q = np.array([pos[names.index(n)] for n in joint_names(self.other)])
         except (ValueError, IndexError, struct.error, UnicodeDecodeError):
             return
-        self._partner_js_rx = time.monotonic()
-        if math.isnan(self._partner_js_unanswered):
-            self._partner_js_unanswered = self._partner_js_rx
+        self._unanswered.reading(time.monotonic())
         t = t_ns * 1e-9
         if self._partner_q is not None and t > self._partner_q[1]:
             self._partner_qd = (q - self._partner_q[0]) / (t - self._partner_q[1])
@@ -291,12 +289,8 @@ class AdmittanceNode(Node):
         if not self._supervise:
             return None
         partner = self._partner
-        # the other controller's silence against its own arm's readings, both as received here: it steps on each
-        # joint state of its arm, so readings that keep coming without its commands are its silence. Counted from
-        # the first reading after its last message, not from that message: after a stall of the drivers (or of
-        # this process) the readings come back in a burst, and the other controller has had no time to answer them
-        unanswered = self._partner_js_rx - self._partner_js_unanswered
-        age = math.inf if partner is None else min(t - partner[2], unanswered if unanswered >= 0 else 0.0)
+        # the other controller's silence against its own arm's readings, both as received here (Unanswered)
+        age = math.inf if partner is None else min(t - partner[2], self._unanswered.age)
         fresh = self._partner_q is not None and t - self._partner_q[1] <= self.ctrl.gains.stale_timeout
         return Peers(program_running=(self._running["left"], self._running["right"]),
                      speed_scaling=(self._scaling["left"], self._scaling["right"]),

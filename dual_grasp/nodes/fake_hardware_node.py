@@ -85,7 +85,7 @@ from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import ObjectMotion, motion_path, rot_xyz
 from dual_grasp.model.scene import SIDES, Scene, load_scene
 from dual_grasp.nodes import cdr
-from dual_grasp.nodes._runner import run_node, sched_fifo
+from dual_grasp.nodes._runner import freeze_heap, run_node, sched_fifo
 from dual_grasp.nodes.convert import joint_names, msg_to_plan
 from dual_grasp.nodes.interfaces import LATCHED_QOS, PLAN_QOS
 from dual_grasp.nodes.params import NodeParam, declare
@@ -250,6 +250,7 @@ class FakeHardwareNode(Node):
             self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
             self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)
             self.get_logger().info(f"moved the arms to the plan's start (up to {off * 1e3:.1f} mrad away)")
+        freeze_heap()  # the scene and the plan live as long as the run: out of the collector's full passes
         self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.get_logger().info(f"plan {plan.motion!r}: the support lets go from t = {self.t_release:.3f} s once "
                                "both palms squeeze the box")

@@ -263,12 +263,9 @@ class AdmittanceNode(Node):
 
     def _on_partner_state(self, msg: AdmittanceState) -> None:
         self._partner = (State(msg.state), msg.reason, _seconds(msg.header.stamp))
-        self._partner_answered()
+        self._unanswered.answered()
 
     def _on_partner_command(self, _data: bytes) -> None:
-        self._partner_answered()
-
-    def _partner_answered(self) -> None:
         self._unanswered.answered()
 
     def _on_partner_joints(self, data: bytes) -> None:

@@ -68,6 +68,8 @@ class Simulator:
     def __init__(self, scene: Scene, dh: object, box_pose: np.ndarray, q_left: np.ndarray, q_right: np.ndarray,
                  params: SimParams | None = None) -> None:
         self.scene = scene
+        # N, the squeeze whose friction carries the box's weight, 2·μ·f_N = m_b·g (palms_squeeze)
+        self._carry = scene.mass * float(np.linalg.norm(scene.g_vec)) / (2.0 * scene.mu)
         self.params = params or SimParams()
         self.xml = build_mjcf(scene, dh, np.asarray(box_pose, float), np.asarray(q_left, float),
                               np.asarray(q_right, float), self.params)
@@ -157,9 +159,8 @@ class Simulator:
         f_n = [sign * float(R_0l[:, 2] @ self._contact(side)[0][:3]) for sign, side in ((1.0, "left"), (-1.0, "right"))]
         if min(f_n) < self.scene.fp_min:
             return False
-        carry = self.scene.mass * float(np.linalg.norm(self.scene.g_vec)) / (2.0 * self.scene.mu)
         moving = any(float(np.abs(self.data.qvel[self._dadr[s]]).max()) > LIFT_SPEED for s in SIDES)
-        return min(f_n) >= carry or moving
+        return min(f_n) >= self._carry or moving
 
     def tool(self, side: str) -> tuple[float, np.ndarray]:
         """Mass (kg) and centre of mass ((3,) m, TCP frame) of what hangs below one F/T sensor (palm and pad)."""

@@ -11,10 +11,13 @@ from __future__ import annotations
 import ctypes.util
 import os
 import random
+from collections.abc import Iterator
 
 import pytest
 
 from dual_grasp.control.gains import AdmittanceGains, load_gains
+from dual_grasp.model.path import Path
+from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import Scene, load_scene
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -42,3 +45,31 @@ def scene() -> Scene:
 def gains() -> AdmittanceGains:
     """The shipped admittance gains (config/admittance.yaml); frozen."""
     return load_gains()
+
+
+@pytest.fixture
+def ros() -> Iterator[None]:
+    """An rclpy context for one test (rclpy imported here, after the DDS settings above)."""
+    rclpy = pytest.importorskip("rclpy")
+    rclpy.init()
+    try:
+        yield
+    finally:
+        rclpy.try_shutdown()
+
+
+SHORT_PATH = {
+    "name": "short6d", "degree": 4,
+    "position_control_points": [[0.6, 0.0, 0.4], [0.65, 0.05, 0.45], [0.6, 0.1, 0.5], [0.6, 0.05, 0.6],
+                                [0.55, 0.0, 0.65]],
+    "angle_control_points": [[0, 0, 0], [0.1, 0, 0.05], [0.2, 0.1, 0.1], [0.15, 0.1, 0.2], [0.1, 0.05, 0.2]],
+}  # fmt: skip
+"""A short 6D path: controller tests that need a real plan but not a long run."""
+
+
+@pytest.fixture(scope="session")
+def short_plan(scene: Scene) -> Plan:
+    """A real plan of :data:`SHORT_PATH` (variable f_p, 12 intervals), solved once per run."""
+    from dual_grasp.planning import PlanOptions, plan_grasp
+
+    return plan_grasp(scene, Path.from_dict(SHORT_PATH), "variable", PlanOptions(intervals=12))

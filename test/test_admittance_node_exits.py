@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
 
 import pytest
 
@@ -16,15 +15,6 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from dual_grasp.errors import DualGraspError  # noqa: E402
 from dual_grasp.nodes.admittance_node import AdmittanceNode  # noqa: E402
-
-
-@pytest.fixture
-def ros() -> Iterator[None]:
-    rclpy.init()
-    try:
-        yield
-    finally:
-        rclpy.try_shutdown()
 
 
 def test_a_rejected_gains_file_commands_zero_velocity_before_the_error(ros, tmp_path):

@@ -16,23 +16,10 @@ from dual_grasp.control.filter import LowPass, lowpass
 from dual_grasp.control.gains import load_gains
 from dual_grasp.control.supervisor import HALT, Unanswered, frame_fault, peer_fault
 from dual_grasp.model.kinematics import Arm
-from dual_grasp.model.path import Path
-from dual_grasp.planning import PlanOptions, plan_grasp
 from dual_grasp.sim.driver import fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
 
 DT = 0.002
-SHORT = {
-    "name": "short6d", "degree": 4,
-    "position_control_points": [[0.6, 0.0, 0.4], [0.65, 0.05, 0.45], [0.6, 0.1, 0.5], [0.6, 0.05, 0.6],
-                                [0.55, 0.0, 0.65]],
-    "angle_control_points": [[0, 0, 0], [0.1, 0, 0.05], [0.2, 0.1, 0.1], [0.15, 0.1, 0.2], [0.1, 0.05, 0.2]],
-}  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def plan(scene):
-    return plan_grasp(scene, Path.from_dict(SHORT), "variable", PlanOptions(intervals=12))
 
 
 def _wrench(f_n: float) -> np.ndarray:
@@ -75,20 +62,20 @@ def test_peer_faults_name_the_arm_and_say_whom_to_follow(peers, words, follow):
     assert peer_fault("left", Peers(partner_state=State.EXECUTING, partner_age=0.019), 0.02) == ("", False, False)
 
 
-def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):
+def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, short_plan):
     gains = load_gains()
-    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), gains, plan, 0.0)
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), gains, short_plan, 0.0)
     t, s = 0.0, 0.0
     ok = Peers(partner_state=State.EXECUTING)
     while t < 0.4:
-        cmd = c.step(t, _q(plan, s), _wrench(30.0), _wrench(30.0), DT, peers=ok)
+        cmd = c.step(t, _q(short_plan, s), _wrench(30.0), _wrench(30.0), DT, peers=ok)
         s = cmd.diagnostics.s
         t += DT
     tau0 = c.supervisor.run.tau
     bad = Peers(program_running=(True, False), partner_state=State.EXECUTING)
     taus, states = [], []
     while t < 0.4 + gains.halt_time + 0.1:
-        cmd = c.step(t, _q(plan, s), _wrench(30.0), _wrench(30.0), DT, peers=bad)
+        cmd = c.step(t, _q(short_plan, s), _wrench(30.0), _wrench(30.0), DT, peers=bad)
         s = cmd.diagnostics.s
         taus.append(c.supervisor.run.tau)
         states.append(cmd.state)
@@ -100,12 +87,12 @@ def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, plan):
     assert cmd.diagnostics.f_p_desired == pytest.approx(c.ref.at(taus[-1]).f_p)
 
 
-def test_silent_partner_is_stopped_once(scene, plan):
-    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)
-    c.step(0.0, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
+def test_silent_partner_is_stopped_once(scene, short_plan):
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), short_plan, 0.0)
+    c.step(0.0, _q(short_plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
     silent = Peers(partner_state=State.EXECUTING, partner_age=0.03)
-    first = c.step(DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
-    again = c.step(2 * DT, _q(plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
+    first = c.step(DT, _q(short_plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
+    again = c.step(2 * DT, _q(short_plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=silent)
     assert first.stop_partner and not again.stop_partner and first.state == State.STOPPING
 
 
@@ -121,19 +108,19 @@ def test_frame_fault_names_the_arm_and_the_cause():
     ("sign:right", "right F/T sensor reads the normal force the wrong way"),
     ("frame:right", "right wrench frame_id 'right_tool0'"),
 ])
-def test_sign_and_frame_faults_refuse_the_start_before_the_squeeze_builds(scene, plan, fault, words):
-    res = run_closed_loop(plan, scene, hold_time=0.0, profile=fidelity_profile("ur10e", 0),
+def test_sign_and_frame_faults_refuse_the_start_before_the_squeeze_builds(scene, short_plan, fault, words):
+    res = run_closed_loop(short_plan, scene, hold_time=0.0, profile=fidelity_profile("ur10e", 0),
                           faults=FaultSchedule.from_specs([fault]))
     aborts = [(k, r) for k, _, st, r in res.transitions if st == State.ABORTED]
     assert aborts and words in aborts[0][1]
     k = aborts[0][0]
     assert res.t[k] < res.t_start, "refused in the pre-squeeze"
-    assert res.f_n_true.max() <= plan.samples.f_p[0] + 5.0
+    assert res.f_n_true.max() <= short_plan.samples.f_p[0] + 5.0
     assert res.metrics["aborted"] == 1.0
 
 
-def test_tare_fail_is_tared_in_software_and_held(scene, plan):
-    res = run_closed_loop(plan, scene, hold_time=0.2, profile=fidelity_profile("ur10e", 1),
+def test_tare_fail_is_tared_in_software_and_held(scene, short_plan):
+    res = run_closed_loop(short_plan, scene, hold_time=0.2, profile=fidelity_profile("ur10e", 1),
                           faults=FaultSchedule.from_specs(["tare_fail:left"]))
     assert any(n.startswith("left F/T force at rest") and "tared" in n for n in res.notes)
     assert not any("right F/T" in n for n in res.notes)
@@ -142,8 +129,8 @@ def test_tare_fail_is_tared_in_software_and_held(scene, plan):
 
 @pytest.mark.parametrize("fault", ["protective_stop:left@0.3", "program_stop:right@0.3", "kill:left@0.3",
                                    "stall:right@0.3+0.1"])
-def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, plan, fault):
-    res = run_closed_loop(plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, short_plan, fault):
+    res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
                           faults=FaultSchedule.from_specs([fault]))
     m = res.metrics
     assert m["aborted"] == 1.0 and m["stop_time"] <= 0.5
@@ -152,10 +139,10 @@ def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, pla
     assert np.abs(res.qd[after]).max() < 0.02
 
 
-def test_a_stop_during_the_pre_squeeze_leaves_the_box_on_its_support(scene, plan):
+def test_a_stop_during_the_pre_squeeze_leaves_the_box_on_its_support(scene, short_plan):
     """Both arms stopped part-way through the squeeze ramp (a protective stop 2.2 s before s = 0): the palms
     squeeze too little to carry the box and do not move, so the box stays where it stood, as on a table."""
-    res = run_closed_loop(plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+    res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
                           faults=FaultSchedule.from_specs(["protective_stop:left@-2.2"]))
     assert res.metrics["aborted"] == 1.0
     assert res.f_n_true[-1].max() < scene.mass * 9.81 / (2 * scene.mu), "stopped before the squeeze can carry it"

@@ -13,7 +13,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -153,14 +153,6 @@ class Lines:
         return "".join(self.lines)
 
 
-@pytest.fixture
-def ros() -> Iterator[None]:
-    rclpy = pytest.importorskip("rclpy")
-    rclpy.init()
-    try:
-        yield
-    finally:
-        rclpy.try_shutdown()
 
 
 def test_admittance_node_takes_a_plan_and_stops_cleanly_on_sigint(ros, tmp_path):

@@ -74,11 +74,6 @@ class Publisher:
             t.cancel()
 
 
-@pytest.fixture
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
 
 
 def test_records_every_topic_exactly(ros, tmp_path: Path) -> None:

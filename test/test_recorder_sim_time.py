@@ -17,13 +17,6 @@ from std_msgs.msg import String  # noqa: E402
 from dual_grasp.nodes.recorder_node import RecorderNode, drain, make_executor  # noqa: E402
 
 
-@pytest.fixture
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
-
-
 def _spin(ex, seconds: float, until=lambda: False) -> None:
     t_end = time.monotonic() + seconds
     while time.monotonic() < t_end and not until():

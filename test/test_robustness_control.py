@@ -16,22 +16,8 @@ from dual_grasp.control.gains import load_gains
 from dual_grasp.control.stop import jerk_limited_stop
 from dual_grasp.model.grasp import static_fp_min
 from dual_grasp.model.kinematics import Arm
-from dual_grasp.model.path import Path
-from dual_grasp.planning import PlanOptions, plan_grasp
 
 DT = 0.002
-SHORT = {
-    "name": "short6d", "degree": 4,
-    "position_control_points": [[0.6, 0.0, 0.4], [0.65, 0.05, 0.45], [0.6, 0.1, 0.5], [0.6, 0.05, 0.6],
-                                [0.55, 0.0, 0.65]],
-    "angle_control_points": [[0, 0, 0], [0.1, 0, 0.05], [0.2, 0.1, 0.1], [0.15, 0.1, 0.2], [0.1, 0.05, 0.2]],
-}  # fmt: skip
-
-
-
-@pytest.fixture(scope="module")
-def plan(scene):
-    return plan_grasp(scene, Path.from_dict(SHORT), "variable", PlanOptions(intervals=12))
 
 
 def _wrench(f_n: float, f_t: float = 0.0) -> np.ndarray:
@@ -64,8 +50,8 @@ class Driver:
 
 # ------------------------------------------------------------------------------------ row 5
 @pytest.mark.parametrize("fault", ["stale joint state", "stale wrench", "NaN wrench", "NaN joint state"])
-def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_plan(scene, plan, fault):
-    d = Driver(scene, plan)
+def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_plan(scene, short_plan, fault):
+    d = Driver(scene, short_plan)
     for _ in range(100):
         cmd = d.step(30.0)
     assert cmd.state == State.EXECUTING
@@ -86,14 +72,14 @@ def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_pla
     assert cmd.state == State.ABORTED and np.allclose(cmd.qd, ref.qd[ref.index(tau)]) and cmd.reason
     assert ("ms old (limit 20 ms)" if fault.startswith("stale") else "NaN or inf") in cmd.reason
     # 19 ms old is still fresh: the bound is 20 ms
-    ok = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), plan, 0.0)
+    ok = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), short_plan, 0.0)
     assert ok.step(0.1, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(0.081, 0.1, 0.1)).state == State.EXECUTING
     halt = d.ctrl.gains.halt_time
     for k in range(5):
         tk = t + halt + (k + 1) * DT
         cmd = d.ctrl.step(tk, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(tk,) * 3)
         assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest, latched until a new plan"
-    d.ctrl.load_plan(plan, t + halt + 0.5)
+    d.ctrl.load_plan(short_plan, t + halt + 0.5)
     assert d.ctrl.step(t + halt + 0.1, d.q(), _wrench(30.0), _wrench(30.0), DT).state == State.PRESQUEEZE
 
 
@@ -115,8 +101,8 @@ def test_row6_jerk_limited_stop_profile(sd0, sdd0):
         assert prof.jerk == j
 
 
-def test_row6_slip_for_50_ms_stops_the_path_within_the_jerk_limit_keeping_the_squeeze(scene, plan):
-    d = Driver(scene, plan)
+def test_row6_slip_for_50_ms_stops_the_path_within_the_jerk_limit_keeping_the_squeeze(scene, short_plan):
+    d = Driver(scene, short_plan)
     mu = scene.mu
     for _ in range(200):
         d.step(30.0)
@@ -144,16 +130,17 @@ def test_row6_slip_for_50_ms_stops_the_path_within_the_jerk_limit_keeping_the_sq
     assert all(h[4] for h in stopping), "slip_detected is reported"
     for t, _, s, f_pd, _ in stopping[1:]:
         assert s == pytest.approx(s_stop + prof.at(t - t_stop)[0], abs=1e-4), "s follows the jerk-limited stop"
-        i = int(np.searchsorted(plan.samples.s, s))
-        assert f_pd == pytest.approx(plan.samples.f_p[min(i, len(plan.samples) - 1)], rel=0.02), "squeeze kept"
+        i = int(np.searchsorted(short_plan.samples.s, s))
+        f_p = short_plan.samples.f_p
+        assert f_pd == pytest.approx(f_p[min(i, len(f_p) - 1)], rel=0.02), "squeeze kept"
     s_held = cmd.diagnostics.s
     for _ in range(20):
         cmd = d.step(30.0, f_t)
     assert cmd.state == State.HOLDING and cmd.diagnostics.s == s_held < 1.0, "at rest before the end"
 
 
-def test_row6_slip_shorter_than_50_ms_is_ignored(scene, plan):
-    d = Driver(scene, plan)
+def test_row6_slip_shorter_than_50_ms_is_ignored(scene, short_plan):
+    d = Driver(scene, short_plan)
     for _ in range(100):
         d.step(30.0)
     for _ in range(3):
@@ -163,9 +150,9 @@ def test_row6_slip_shorter_than_50_ms_is_ignored(scene, plan):
     assert d.step(30.0).state == State.EXECUTING
 
 
-def test_row6_slip_in_the_simulator_stops_the_path_and_holds_at_rest(scene, plan):
+def test_row6_slip_in_the_simulator_stops_the_path_and_holds_at_rest(scene, short_plan):
     gains = dataclasses.replace(load_gains(), presqueeze_time=1.8, squeeze_ramp_time=1.2)
-    run = run_closed_loop(with_constant_fp(plan, 15.0), scene, gains, hold_time=0.3)
+    run = run_closed_loop(with_constant_fp(short_plan, 15.0), scene, gains, hold_time=0.3)
     states = run.state[:, 0]
     executing = np.flatnonzero(states == State.EXECUTING)
     stopping = np.flatnonzero(states == State.STOPPING)
@@ -178,11 +165,11 @@ def test_row6_slip_in_the_simulator_stops_the_path_and_holds_at_rest(scene, plan
 
 
 # ------------------------------------------------------------------------------------ row 7
-def test_row7_crushing_stops_and_eases_the_squeeze_to_the_safe_level(scene, plan):
-    d = Driver(scene, plan)
+def test_row7_crushing_stops_and_eases_the_squeeze_to_the_safe_level(scene, short_plan):
+    d = Driver(scene, short_plan)
     for _ in range(100):
         d.step(30.0)
-    crush = plan.params.fp_max + 5.0 + 10.0
+    crush = short_plan.params.fp_max + 5.0 + 10.0
     for _ in range(24):
         assert d.step(crush).state == State.EXECUTING
     states, f_pd = [], []
@@ -194,10 +181,10 @@ def test_row7_crushing_stops_and_eases_the_squeeze_to_the_safe_level(scene, plan
     delay = math.log(3.5) / (2 * math.pi * d.gains.ft_cutoff)
     assert states.index(State.STOPPING) == pytest.approx(1 + delay / DT, abs=1.5) and states[-1] == State.HOLDING
     assert "crush: f_p 65.0 N > fp_max 50 + 5 N for 50 ms" in d.ctrl.reason
-    theta_end = [np.interp(d.s, plan.samples.s, plan.samples.theta[:, j]) for j in range(3)]
-    safe = static_fp_min(scene, plan.params.friction_model, theta_end)
+    theta_end = [np.interp(d.s, short_plan.samples.s, short_plan.samples.theta[:, j]) for j in range(3)]
+    safe = static_fp_min(scene, short_plan.params.friction_model, theta_end)
     assert f_pd[-1] >= safe * 0.995, "still holds the box at rest where it stopped"
     assert f_pd[-1] == pytest.approx(float(d.ctrl.reason.split("eased to ")[1].split(" N")[0]), abs=0.05)
-    assert f_pd[-1] < 0.75 * crush and f_pd[-1] <= min(plan.samples.f_p)
-    assert max(f_pd[3:]) <= plan.samples.f_p.max() and f_pd[-1] < f_pd[0]
+    assert f_pd[-1] < 0.75 * crush and f_pd[-1] <= min(short_plan.samples.f_p)
+    assert max(f_pd[3:]) <= short_plan.samples.f_p.max() and f_pd[-1] < f_pd[0]
     assert np.all(np.diff(f_pd[len(f_pd) // 2:]) <= 1e-9), "eased down, never up"

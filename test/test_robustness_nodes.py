@@ -14,7 +14,6 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
 from builtin_interfaces.msg import Time
 from dual_grasp_msgs.msg import AdmittanceState, GraspPlan
@@ -41,13 +40,6 @@ N = 8  # shooting intervals: small problems, ~0.5 s solves
 TIMEOUT = 120.0
 
 
-@pytest.fixture()
-def ros() -> Iterator[None]:
-    rclpy.init()
-    try:
-        yield
-    finally:
-        rclpy.try_shutdown()
 
 
 def _spin_until(executor, done: Callable[[], bool], timeout: float = TIMEOUT) -> None:

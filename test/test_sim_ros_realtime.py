@@ -34,13 +34,6 @@ from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode  # noqa: E402
 from dual_grasp.nodes.interfaces import PLAN_QOS, PLAN_TOPIC  # noqa: E402
 
 
-@pytest.fixture
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
-
-
 def _cpu_dma_latency() -> int | None:
     """The kernel's effective CPU latency request (µs), None where it cannot be read."""
     try:

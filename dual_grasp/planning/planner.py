@@ -402,12 +402,13 @@ def _solve(prob: Problem, opts: PlanOptions, say: Progress, start: Start | None,
             f"IPOPT did not converge after {res.iterations} iterations on {path.name} ({mode}); "
             "try more --intervals, a larger --k2, a larger limits.fp_max, or a shorter/slower path",
         )
+    best = None
     if search:
-        trial = sample_plan(prob, candidates[-1], setup, t_lb, opts.max_dt, ocp.build_time_s)
-        member = interior_to_add(constraints.friction, trial.samples)
+        best = sample_plan(prob, candidates[-1], setup, t_lb, opts.max_dt, ocp.build_time_s)
+        member = interior_to_add(constraints.friction, best.samples)
         if member is not None:
             return None, member
-    plan = verified_plan(prob, candidates, t_lb, opts, ocp.build_time_s, say)
+    plan = verified_plan(prob, candidates, t_lb, opts, ocp.build_time_s, say, best)
     plan.extras["timing"] = {
         "coefficients_s": t_coeffs, "bound_s": t_bound, "build_s": ocp.build_time_s,
         "ipopt_s": t_solve - ocp.build_time_s, "sampling_s": lap(), "total_s": clock[-1] - t0,
@@ -462,8 +463,9 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
 
 
 def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float | None, opts: PlanOptions,
-                  build_time_s: float, say: Progress) -> Plan:  # fmt: skip
-    """The best candidate whose sampled plan passes the fine-grid re-check.
+                  build_time_s: float, say: Progress, best: Plan | None = None) -> Plan:  # fmt: skip
+    """The best candidate whose sampled plan passes the fine-grid re-check (``best``: the last candidate's
+    sampled plan, when the caller has made it already).
 
     Best objective first. A refinement may stretch intervals until the fine grid sees a
     violation between the OCP's check points; such a candidate is dropped for the previous
@@ -475,7 +477,9 @@ def verified_plan(prob: Problem, candidates: list[OcpResult], t_lb: float | None
         When no candidate passes ("recheck" status).
     """
     for i in range(len(candidates) - 1, -1, -1):
-        plan = sample_plan(prob, candidates[i], prob.setup, t_lb, opts.max_dt, build_time_s)
+        last = i == len(candidates) - 1
+        plan = best if last and best is not None else sample_plan(prob, candidates[i], prob.setup, t_lb, opts.max_dt,
+                                                                   build_time_s)
         ratios = plan.extras["recheck"]
         worst = max(ratios.values())
         if worst <= 1.0 + opts.tolerance:

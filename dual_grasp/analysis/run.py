@@ -44,6 +44,9 @@ from dual_grasp.topics import (
 )
 
 CONE_LIMIT = 0.99  # |f_T|/(μ f_N) counted as "at the cone": a sliding contact's friction saturates at 1
+SWITCHED = "switched to the re-plan stamped "
+"""Reason prefix of a controller that switched to a re-plan (``dual_grasp.control.supervisor.SWITCHED``; analysis
+does not import the control layer, test_switch_supervisor checks that the two agree)."""
 
 
 # ----------------------------------------------------------------------------- data from a bag

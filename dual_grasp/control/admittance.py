@@ -201,6 +201,17 @@ class AdmittanceController:
         self._qd_last = np.zeros(6)
         self._partner_stopped = False
 
+    def offer_plan(self, plan: Plan, t_switch: float, t: float) -> str:
+        """Switch to the re-plan ``plan`` at its stamp ``t_switch`` (s), offered at time ``t`` (s), keeping the
+        law's offsets, the filters, the tare and the slip and crush detectors; "" when it is pending, else why it
+        is refused and the running plan goes on (:meth:`~dual_grasp.control.supervisor.Supervisor.offer`)."""
+        return self.supervisor.offer(plan, t_switch, t)
+
+    @property
+    def switched_at(self) -> list[float]:
+        """s, the stamps of the re-plans this run has switched to."""
+        return self.supervisor.switched_at
+
     def release(self, t: float) -> None:
         """Start opening the grasp at time t: ramp the internal force to 0, then go IDLE."""
         self.supervisor.release(t)

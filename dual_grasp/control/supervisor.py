@@ -12,6 +12,13 @@ stop brakes, the squeeze the plan has there is kept, then HOLDING at rest with t
 Slip (measured friction ratio above ``slip_ratio`` for ``detect_time``) starts a controlled stop;
 crushing (estimated f_p above the plan's fp_max + ``crush_margin`` for ``detect_time``) does the same
 and eases the squeeze to the least one that holds the box at rest (docs/robustness.md rows 5-7).
+
+Switching plans on the fly (:meth:`Supervisor.offer`): while EXECUTING, a re-plan of the same path whose stamp
+t_switch lies ahead of the controller's clock and whose state at its t = 0 is the running plan's at
+t_switch − t_start (s, ṡ, f_p and the palm position within :data:`SWITCH_TOLERANCE`) is kept pending; the first
+step at or after t_switch executes it with s = 0 at t_switch. Nothing else is reset (admittance offsets,
+filters, tare, slip and crush detectors), so the reference pose, twist and squeeze go on without a jump. A
+pending plan is dropped when the controller leaves EXECUTING before its stamp (a stop, halt or abort).
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +62,15 @@ HALT = "halt: "
 """Prefix of the reason of a fail-safe stop in progress (STOPPING), so that the other controller halts too."""
 HALTED = "halted: "
 """Prefix of the reason of the HOLDING that ends a fail-safe stop: at rest, the squeeze kept, a fault all the same."""
+
+
+SWITCHED = "switched to the re-plan stamped "
+"""Prefix of the reason after a switch to a re-plan (EXECUTING goes on); the analysis splices the plans there."""
+SWITCH_TOLERANCE = (1e-4, 1e-3, 0.05, 1e-4)
+"""(s, ṡ 1/s, f_p N, palm position m): how far a re-plan's state at its t = 0 may be from the running reference at
+its stamp. The planner matches s, ṡ, f_p to 1e-9 at T; the running reference interpolates linearly between 4 ms
+samples (an error of h²/8·|s̈| ≈ 2e-6, h²/8·|f̈_p| ≈ 1e-4 N), so these bounds pass a true re-plan and refuse
+one from another plan or another time."""
 
 
 def is_fail_safe(reason: str) -> bool:
@@ -244,6 +261,7 @@ class Run:
     t_crush, f_safe : crushing was detected at t_crush; the squeeze eases to f_safe (N).
     t_halt, tau_halt, halt_reason : a fail-safe stop started at t_halt from plan time tau_halt, and why.
     follow : the fail-safe stop follows the other palm's measured motion (it is not moved along the plan).
+    path : the plan's path (``Plan.path``): a re-plan must follow the same one.
     """
 
     ref: PlanReference
@@ -266,6 +284,30 @@ class Run:
     tau_halt: float = 0.0
     halt_reason: str = ""
     follow: bool = False
+    path: dict[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class Pending:
+    """A re-plan accepted by :meth:`Supervisor.offer`, to be executed from ``t_switch`` (s) on."""
+
+    ref: PlanReference
+    t_switch: float
+    fp_max: float
+    friction_model: str
+
+
+def switch_fault(old: PalmSample, new: PalmSample) -> str:
+    """Why a re-plan whose t = 0 sample is ``new`` cannot take over from the running sample ``old`` ("" if it can)."""
+    tol = SWITCH_TOLERANCE
+    for name, a, b, limit in (("s", old.s, new.s, tol[0]), ("ṡ", old.sd, new.sd, tol[1]),
+                              ("f_p", old.f_p, new.f_p, tol[2])):
+        if not abs(a - b) <= limit:
+            return f"its {name} at t = 0 is {b:.6g}, the running plan's at its stamp {a:.6g} (tolerance {limit:g})"
+    dp = float(np.linalg.norm(old.p - new.p))
+    if not dp <= tol[3]:
+        return f"its palm start is {dp * 1e3:.2f} mm from the running reference at its stamp"
+    return ""
 
 
 class Supervisor:
@@ -285,6 +327,8 @@ class Supervisor:
         self.state = State.IDLE
         self.reason = "no plan"
         self.run: Run | None = None
+        self.pending: Pending | None = None
+        self.switched_at: list[float] = []  # s, the stamps of the re-plans switched to since the last load
         self.slip = LastingCondition(gains.detect_time)
         self.crush = LastingCondition(gains.detect_time)
 
@@ -294,6 +338,8 @@ class Supervisor:
         return self.state in ACTIVE
 
     def _set(self, state: State, reason: str) -> None:
+        if state != State.EXECUTING:  # a stop, halt, abort or the end before the stamp: the re-plan is moot
+            self.pending = None
         self.state = state
         self.reason = reason
 
@@ -303,10 +349,37 @@ class Supervisor:
         t_start = float(t_start)
         self.run = Run(ref=PlanReference(plan, self.scene, self.side), t_start=t_start,
                        t_presqueeze=t_start - self.gains.presqueeze_time, fp_max=plan.params.fp_max,
-                       friction_model=plan.params.friction_model)
+                       friction_model=plan.params.friction_model, path=plan.path)
+        self.pending = None
+        self.switched_at = []
         self.slip = LastingCondition(self.gains.detect_time)
         self.crush = LastingCondition(self.gains.detect_time)
         self._set(State.IDLE, "plan loaded, waiting for the pre-squeeze")
+
+    def offer(self, plan: Plan, t_switch: float, t: float) -> str:
+        """Keep ``plan`` to replace the running one with s = 0 at ``t_switch`` (s), offered at time ``t`` (s).
+
+        Returns "" when it is pending, else why it is refused (the running plan goes on): the controller is not
+        EXECUTING, the stamp is not ahead of ``t`` or not inside the running plan, the path differs, or the
+        re-plan's state at t = 0 is not the running reference's at the stamp (:func:`switch_fault`).
+        """
+        run = self.run
+        if self.state != State.EXECUTING or run is None:
+            return f"the controller is {self.state.name}, not EXECUTING"
+        t_switch = float(t_switch)
+        if not t_switch > t:
+            return f"it arrived {(t - t_switch) * 1e3:.1f} ms after its stamp (t = {t_switch:.3f} s)"
+        tau = t_switch - run.t_start
+        if not tau < run.ref.t_e:
+            return f"its stamp is {tau:.3f} s into the running plan, which ends at {run.ref.t_e:.3f} s"
+        if plan.path != run.path:
+            return f"it follows another path ({plan.motion!r}) than the running plan"
+        ref = PlanReference(plan, self.scene, self.side)
+        fault = switch_fault(run.ref.at(tau), ref.at(0.0))
+        if fault:
+            return fault
+        self.pending = Pending(ref, t_switch, plan.params.fp_max, plan.params.friction_model)
+        return ""
 
     def release(self, t: float) -> None:
         """Start opening the grasp at time t (s): ramp the internal force to 0, then go IDLE."""
@@ -370,6 +443,13 @@ class Supervisor:
         run = self.run
         if run is None or self.state == State.ABORTED:
             return
+        new = self.pending
+        if new is not None and self.state == State.EXECUTING and t >= new.t_switch:
+            self.pending = None
+            run.ref, run.t_start, run.fp_max, run.friction_model = new.ref, new.t_switch, new.fp_max, new.friction_model
+            run.tau = t - new.t_switch
+            self.switched_at.append(new.t_switch)
+            self.reason = f"{SWITCHED}{new.t_switch:.3f} s at s = {new.ref.at(run.tau).s:.4f}"
         if self.state == State.IDLE and run.t_release == math.inf and t >= run.t_presqueeze:
             self._set(State.PRESQUEEZE, "pre-squeeze started")
         if self.state == State.PRESQUEEZE and t >= run.t_start:

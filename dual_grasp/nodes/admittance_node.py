@@ -19,8 +19,11 @@ Parameters (:data:`PARAMS`, each with its unit and valid values): ``side`` ('lef
 
 State changes are logged at INFO with their reason; HOLDING means the plan has been executed. A plan
 whose stamp leaves less than the gains' ``presqueeze_time`` is refused (the node stays as it was and says
-why). On every way out (SIGINT, SIGTERM, an error) the node commands zero velocity first: the UR forward
-velocity controller would otherwise keep the last command.
+why). A plan received while the plan moves the arm (EXECUTING, STOPPING) is a re-plan: it takes over at its
+stamp without a jump if it starts there from the running plan's state, else it is refused with one error line
+and the running plan goes on (:meth:`dual_grasp.control.supervisor.Supervisor.offer`). On every way out
+(SIGINT, SIGTERM, an error) the node commands zero velocity first: the UR forward velocity controller would
+otherwise keep the last command.
 
 ``trigger: joint_states`` (recommended with hardware, and what the simulator is run with) steps once
 per joint state of its own arm, on its stamp, with the newest wrench of each arm (their ages checked
@@ -63,7 +66,7 @@ from std_msgs.msg import Bool, Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from dual_grasp.control import AdmittanceController, Peers, State, load_gains
-from dual_grasp.control.supervisor import Unanswered
+from dual_grasp.control.supervisor import MOVING, Unanswered
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.model.plan import Plan
@@ -167,6 +170,7 @@ class AdmittanceNode(Node):
         self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
         self._t_watch = -math.inf
         self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
+        self._switches = 0  # re-plans switched to in this run, as logged
         self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
         self._zero = self.create_client(Trigger, driver_service(side, "zero_ftsensor"))
         self._stop_clients = [self.create_client(Trigger, driver_service(self.other, name))
@@ -218,6 +222,15 @@ class AdmittanceNode(Node):
         the hardware's clock is unknown (the simulator only starts it when it has the plan too)."""
         plan, t_start = self._pending
         self._pending = None
+        if self.ctrl.state in MOVING:  # a plan while the box moves can only take over at its stamp, without a jump
+            refused = self.ctrl.offer_plan(plan, t_start, t)
+            if refused:
+                self.get_logger().error(f"re-plan refused at t = {t:.3f} s, the running plan goes on: {refused}")
+            else:
+                freeze_heap()
+                self.get_logger().info(f"re-plan {plan.motion!r} accepted at t = {t:.3f} s: switching at its stamp "
+                                       f"t = {t_start:.3f} s")
+            return
         lead, presqueeze = t_start - t, self.ctrl.gains.presqueeze_time
         if lead < presqueeze - START_TOLERANCE and not self.ctrl.active:
             self.get_logger().error(
@@ -387,6 +400,9 @@ class AdmittanceNode(Node):
                              (self._t_q, self._t_w["left"], self._t_w["right"]), self._peers(t))
         if cmd.stop_partner:
             self._stop_partner()
+        if len(self.ctrl.switched_at) != self._switches:  # a switch this step (a load empties the list)
+            self._switches = len(self.ctrl.switched_at)
+            self.get_logger().info(f"EXECUTING at t = {t:.3f} s: {cmd.reason}")
         for note in self.ctrl.notes:
             self.get_logger().warning(note)
         self.ctrl.notes.clear()

@@ -1,7 +1,8 @@
 """Closed loop without ROS: both admittance controllers and the simulator in lockstep (2 ms).
 
 ``run_closed_loop(plan, scene)`` takes the readings at rest (``REST`` s), runs the pre-squeeze (support
-under the box), releases the support at s = 0, executes the plan, holds, and returns time series plus
+under the box), releases the support at s = 0, executes the plan (switching to re-plans offered on the way,
+:class:`PlanOffer`, with the box's mass changed at a given time if asked), holds, and returns time series plus
 the acceptance metrics: true slip (contact-vs-box), palm-vs-box motion, the paper's force-accuracy indexes
 ε_max / ε_med (eqs 36-38), the friction cone with the true μ at every sample and the coupled
 (limit-surface) friction ratio.
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +33,7 @@ from dual_grasp.model.uncertainty import com_shift
 from dual_grasp.sim.driver import DriverArm, FidelityProfile, fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.mjcf import SimParams
-from dual_grasp.sim.simulator import Readings, Simulator
+from dual_grasp.sim.simulator import MassChange, Readings, Simulator
 
 
 @dataclass(frozen=True)
@@ -42,7 +44,7 @@ class ClosedLoopResult:
     ----------
     t : (k,) s, time since the controllers took the plan (``REST`` s before the pre-squeeze); the plan's
         s = 0 is at ``t_start``.
-    t_start, t_e : s, start and duration of the plan.
+    t_start, t_e : s, start and duration of the plan executed (after a switch: the switch time + the re-plan's).
     s : (k,) path parameter executed (left controller).
     state : (k, 2) controller states [left, right] (``State`` values).
     f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor, low-passed as the controllers do.
@@ -61,6 +63,8 @@ class ClosedLoopResult:
     t_fault : s, time of the first scheduled fault (inf: none).
     notes : the controllers' warnings (software tare), in time order.
     metrics : dict of the acceptance figures (see :func:`metrics`).
+    switched : per side [left, right], the stamps (s after s = 0) of the re-plans its controller switched to.
+    refused : (side, why) of every offered re-plan a controller refused.
     """
 
     t: np.ndarray
@@ -85,6 +89,18 @@ class ClosedLoopResult:
     metrics: dict[str, float]
     t_fault: float = math.inf
     notes: tuple[str, ...] = ()
+    switched: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
+    refused: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class PlanOffer:
+    """A re-plan reaching both controllers at ``t`` with s = 0 at its stamp ``t_switch`` (both s after the running
+    plan's s = 0), as the plan topic brings it to the admittance nodes."""
+
+    t: float
+    plan: Plan
+    t_switch: float
 
 
 REST_SPEED = 0.02
@@ -124,6 +140,8 @@ def run_closed_loop(
     faults: FaultSchedule | None = None,
     truth: Scene | None = None,
     ft_scale: float = 0.0,
+    mass_change: MassChange | None = None,
+    offers: Sequence[PlanOffer] = (),
 ) -> ClosedLoopResult:
     """Run pre-squeeze, execution and hold of ``plan`` with both controllers and the simulator.
 
@@ -145,6 +163,9 @@ def run_closed_loop(
         ground-truth friction ratios (default ``scene``); the box starts with its contact centres where the
         plan puts the palms, so its COM sits where ``truth``'s offsets say.
     ft_scale : common-mode scale error of both F/T sensors: every reading is (1 + this) times the profile's.
+    mass_change : the box's mass and inertia scaled by its factor at its time (s after s = 0) in the simulator.
+    offers : re-plans offered to both controllers (:class:`PlanOffer`), in time order; each controller takes or
+        refuses one as an admittance node does. The run lasts until the last of them could end too.
 
     Returns
     -------
@@ -171,7 +192,11 @@ def run_closed_loop(
     for c in ctrl.values():
         c.load_plan(plan, t_start)
     t_e = float(smp.t[-1] - smp.t[0])
-    steps = int(math.ceil((t_start + t_e + hold_time) / dt))
+    t_end = max([t_e] + [o.t_switch + o.plan.t_e for o in offers])
+    steps = int(math.ceil((t_start + t_end + hold_time) / dt))
+    pending = list(offers)
+    refused: list[tuple[str, str]] = []
+    executed = [(0.0, plan)]  # (s after s = 0, plan) of the plans the left controller executes, in order
     t = np.empty(steps)
     s = np.zeros(steps)
     state = np.zeros((steps, 2), dtype=int)
@@ -190,7 +215,8 @@ def run_closed_loop(
     cw_all = np.zeros((steps, 2, 6))
     transitions: list[tuple[int, int, int, str]] = []
     notes: list[str] = []
-    plan_fn = np.stack([smp.f_left[:, 2], -smp.f_right[:, 2]], axis=1)
+    plan_fn = {id(p): np.stack([p.samples.f_left[:, 2], -p.samples.f_right[:, 2]], axis=1)
+               for p in [plan] + [o.plan for o in offers]}
     # ground truth with the true μ (the simulator's), not μ*: what the rubber really allows
     w_sliding = sliding_weights(truth.mu)
     w_coupled = FRICTION_MODELS["limit_surface"].cone_weights(truth.mu, torsional_mu(truth.mu, truth.contact_radius))
@@ -226,6 +252,18 @@ def run_closed_loop(
             else:
                 seen[side] = (readings.q[side], measured[side], tk, readings.qd[side])
         s_prev = tk - t_start
+        while pending and tk - t_start >= pending[0].t:  # each node's next step judges the plan it received
+            offer = pending.pop(0)
+            for side in SIDES:
+                if side not in killed:
+                    why = ctrl[side].offer_plan(offer.plan, t_start + offer.t_switch, tk)
+                    if why:
+                        refused.append((side, why))
+                    elif side == "left":
+                        executed.append((offer.t_switch, offer.plan))
+        if mass_change is not None and tk - t_start >= mass_change.t:
+            sim.scale_box_mass(mass_change.factor)
+            mass_change = None
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
             c = ctrl[side]
@@ -273,9 +311,14 @@ def run_closed_loop(
         obj[k] = T_b[:3, 3]
         obj_rot[k] = T_b[:3, :3]
         R_0l = T_b[:3, :3] @ scene.R_bl
-        tau = min(max(readings.t - t_start, 0.0), t_e)
-        i = min(int(round(tau / plan.dt)), len(smp) - 1)
-        f_n_plan[k] = np.abs(plan_fn[i])
+        # the planned force of the plan executed now: the last one the left controller switched to by then
+        t0, run_plan = 0.0, plan
+        for ts, p in executed[1:]:
+            if t_start + ts in ctrl["left"].switched_at and readings.t - t_start >= ts:
+                t0, run_plan = ts, p
+        tau = min(max(readings.t - t_start - t0, 0.0), run_plan.t_e)
+        i = min(int(round(tau / run_plan.dt)), len(run_plan.samples) - 1)
+        f_n_plan[k] = np.abs(plan_fn[id(run_plan)][i])
         fn_ft = np.zeros(2)
         for j, side in enumerate(SIDES):
             P = sim.palm_pose(side)
@@ -296,11 +339,15 @@ def run_closed_loop(
                 d, ang = pose_distance(palm_ref[side], np.linalg.inv(T_b) @ P)
                 palm[k, j] = (d * 1e3, math.degrees(ang))
         f_n[k] = ft_filter.update(fn_ft, dt)
+    switched = tuple(tuple(ts - t_start for ts in ctrl[side].switched_at) for side in SIDES)
+    for ts, p in executed[1:]:
+        if t_start + ts in ctrl["left"].switched_at:
+            t_e = ts + p.t_e
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,
                            contact_wrench=cw_all, transitions=transitions, metrics={}, t_fault=t_fault,
-                           notes=tuple(notes))
+                           notes=tuple(notes), switched=switched, refused=tuple(refused))
     return dataclasses.replace(res, metrics=metrics(res))
 
 

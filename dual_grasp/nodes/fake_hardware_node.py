@@ -51,7 +51,8 @@ other arm stands still), ``realtime_priority`` (1-99, 0 = normal scheduling; def
 (s, default 0.0002), ``cpu_dma_latency`` (µs, default 0; −1 = leave the system's setting), the fidelity
 profile, ``fault`` and ``fault_clock`` (``plan``: a fault's T is plan time and no timed fault acts before a
 plan; ``startup``: T counts from the first reading, for checks without a plan such as ``dual-grasp
-preflight`` against a stalled stream).
+preflight`` against a stalled stream), ``mass_change`` (``FACTOR@T``: the box's mass and inertia scaled by
+FACTOR at T s after s = 0 of the first plan, always on the plan's clock; '' = none).
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
 from dual_grasp.sim.driver import PROFILES, DriverArm, fidelity_profile, node_overrides
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.pacing import Pacer, PeriodSummary
-from dual_grasp.sim.simulator import Readings, Simulator
+from dual_grasp.sim.simulator import MassChange, Readings, Simulator
 
 MODES = ("lockstep", "realtime")
 FAULT_CLOCKS = ("plan", "startup")
@@ -123,6 +124,8 @@ PARAMS = (
               "program state); ideal: one clock, perfect sensors, instant actuators", choices=PROFILES),
     NodeParam("seed", 0, "seed of the fidelity profile's random draws (bias, phase, noise)", low=0, high=2**31 - 1),
     NodeParam("fault", "", "injected faults, comma-separated KIND:SIDE[@T][+DURATION] (docs/fidelity.md); '' = none"),
+    NodeParam("mass_change", "", "the box's mass and inertia scaled by FACTOR at T s after s = 0 of the plan, "
+              "FACTOR@T (e.g. 1.2@1.0); '' = none"),
     NodeParam("fault_clock", "plan", "a fault's T: plan time (s = 0 at the plan's stamp; none acts before a plan), "
               "or s since the first reading (checks without a plan)", choices=FAULT_CLOCKS),
     *(NodeParam(p.name, p.default, p.doc, p.unit, low=p.low, high=p.high) for p in DRIVER_PARAMS),
@@ -147,6 +150,7 @@ class FakeHardwareNode(Node):
         specs = [f.strip() for f in str(v["fault"]).split(",") if f.strip()]
         self.faults = FaultSchedule.from_specs(specs)
         self.fault_clock = str(v["fault_clock"])
+        self.mass_change = MassChange.parse(str(v["mass_change"]), "mass_change")
         self.motion = str(v["motion"])
         self.stream_at_rest = bool(v["stream_at_rest"])
         box, q_left, q_right = start_posture(self.scene, self.motion)
@@ -377,6 +381,11 @@ class FakeHardwareNode(Node):
                 elif f.kind == "program_stop":
                     arm.dashboard_stop()
         self._s_prev = s_fault
+        if self.mass_change is not None and t - self.t_release >= self.mass_change.t:
+            mass = self.sim.scale_box_mass(self.mass_change.factor)
+            self.get_logger().info(f"box mass x{self.mass_change.factor:g} at t = {t:.3f} s "
+                                   f"({t - self.t_release:.3f} s after s = 0): {mass:.3f} kg")
+            self.mass_change = None
         qd = {s: self.arms[s].applied_qd(self.sim.t, PERIOD, self.sim.joint_angles(s)) if s in self.arms
               else np.zeros(6) for s in SIDES}
         r = self.sim.step(qd["left"], qd["right"])

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from dual_grasp.errors import SimulatorWarning
+from dual_grasp.errors import ConfigError, SimulatorWarning
 from dual_grasp.model.rotations import pose_distance
 from dual_grasp.model.scene import SIDES, Scene
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
@@ -27,7 +27,37 @@ from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 LIFT_SPEED = 1e-3
 """rad/s: a joint of either arm faster than this moves the box off its support (:meth:`Simulator.palms_squeeze`)."""
 
-__all__ = ["Readings", "Simulator", "SimulatorWarning"]
+__all__ = ["MassChange", "Readings", "Simulator", "SimulatorWarning"]
+
+
+@dataclass(frozen=True)
+class MassChange:
+    """The box's mass (and inertia) scaled by ``factor`` at ``t`` s after s = 0 of the plan (a fill shifting in,
+    a wrong estimate found out): not a fault of a side, so not in the fault schedule, but on its clock."""
+
+    factor: float
+    t: float
+
+    @classmethod
+    def parse(cls, spec: str, field: str) -> MassChange | None:
+        """``FACTOR@T`` (e.g. ``1.2@1.0``: +20 % at 1 s after s = 0); "" = none.
+
+        Raises
+        ------
+        ConfigError
+            Naming ``field`` when the text is not FACTOR@T with 0 < FACTOR ≤ 10 and T ≥ 0 (s).
+        """
+        if not spec.strip():
+            return None
+        factor, at, t = spec.strip().partition("@")
+        try:
+            change = cls(float(factor), float(t)) if at else None
+        except ValueError:
+            change = None
+        if change is None or not (0.0 < change.factor <= 10.0 and 0.0 <= change.t < float("inf")):
+            raise ConfigError(field, f"{spec!r} is not FACTOR@T (0 < FACTOR <= 10, T >= 0 s after s = 0), "
+                                     "e.g. 1.2@1.0 for +20 % at 1 s")
+        return change
 
 
 @dataclass(frozen=True)
@@ -138,6 +168,21 @@ class Simulator:
         """Remove the support under the box (deactivate its weld); the palms alone hold it."""
         self.data.eq_active[self._support] = 0
         self._ref_rel = {s: self._pad_in_box(s) for s in SIDES}
+
+    def scale_box_mass(self, factor: float) -> float:
+        """Scale the box's mass and inertia by ``factor`` from the next step on (same shape, denser fill); the new
+        mass (kg). The subtree masses MuJoCo normalises the centres of mass with follow."""
+        m = self.model
+        b = self._box_body
+        added = float(m.body_mass[b]) * (factor - 1.0)
+        m.body_mass[b] *= factor
+        m.body_inertia[b] *= factor
+        while True:  # the box and every body above it carry the added mass
+            m.body_subtreemass[b] += added
+            if b == 0:
+                break
+            b = int(m.body_parentid[b])
+        return float(m.body_mass[self._box_body])
 
     @property
     def supported(self) -> bool:

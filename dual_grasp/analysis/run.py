@@ -13,10 +13,16 @@ projected on the contact frame F_l (z_l = left palm pushing direction), as the p
 
 F_0 → F_l uses the measured object orientation (``/sim/object_pose``) when recorded, else the planned
 one, with R_0l = R_0b·R_bl.
+
+Re-plans: time zero is the stamp of the last recorded plan that is not a re-plan (no ``replanned_from``);
+a re-plan recorded after it that the controllers switched to (an AdmittanceState reason :data:`SWITCHED` with
+its stamp) is spliced in at its stamp (:func:`spliced`), so Table 2's t_e and every comparison with the plan
+(ε, the plan's forces) are against the plan actually executed. A re-plan the controllers refused is not.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -30,7 +36,7 @@ from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import cone_ratio, friction_model, sliding_weights, torsional_mu
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
 from dual_grasp.model.path import rot_xyz
-from dual_grasp.model.plan import SCHEMA, SIDES, Plan
+from dual_grasp.model.plan import SAMPLE_FIELDS, SCHEMA, SIDES, Plan, PlanSamples
 from dual_grasp.model.rotations import continuous_quats, pose_distance
 from dual_grasp.recording.bag import read_bag
 from dual_grasp.recording.plan_msg import plan_from_msg
@@ -74,6 +80,7 @@ class RunData:
     true_slip: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     states: list[tuple[float, str, str, str, float, bool | None]] = field(default_factory=list)
     recovered: bool = False
+    switched_at: list[float] = field(default_factory=list)  # s, where re-plans were spliced into ``plan``
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -108,23 +115,45 @@ def _joint_arrays(records: list[tuple[int, Any]], side: str, t0_ns: int) -> tupl
     return _times(records, t0_ns), np.array(q).reshape(-1, 6), np.array(qd).reshape(-1, 6)
 
 
-def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
-    """Extract a run's arrays from a bag; the plan is ``plan`` or the recorded ``/dual_grasp/plan``.
+def spliced(plan: Plan, at: float, replan: Plan) -> Plan:
+    """``plan`` up to ``at`` (s), then ``replan`` with its t = 0 there, on one uniform grid no coarser than
+    ``plan``'s (every sample array interpolated linearly); extras record the splice in ``switched``."""
+    total = at + replan.t_e
+    n = int(np.ceil(total / plan.dt - 1e-9)) + 1
+    t = np.linspace(0.0, total, n)
+    after = t >= at
+    arrays = {"t": t}
+    for name in SAMPLE_FIELDS:
+        if name == "t":
+            continue
+        a, b = getattr(plan.samples, name), getattr(replan.samples, name)
+        x, y = a.reshape(len(a), -1), b.reshape(len(b), -1)
+        cols = [np.where(after, np.interp(t - at, replan.samples.t, yc), np.interp(t, plan.samples.t, xc))
+                for xc, yc in zip(x.T, y.T, strict=True)]
+        arrays[name] = np.stack(cols, axis=1).reshape((n, *a.shape[1:]))
+    extras = {**plan.extras, "switched": [*plan.extras.get("switched", []), {"at": at, "t_e": replan.t_e}]}
+    return dataclasses.replace(plan, t_e=total, samples=PlanSamples(**arrays), extras=extras)
 
-    Time zero is the recorded plan's header.stamp; with ``--plan`` and no recorded plan it is the
-    first AdmittanceState in EXECUTING, else the first message of the bag.
+
+def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
+    """Extract a run's arrays from a bag; the plan is ``plan`` or the recorded ``/dual_grasp/plan``, with the
+    re-plans the controllers switched to spliced in (module doc).
+
+    Time zero is the header.stamp of the last recorded plan that is not a re-plan; with ``--plan`` and no
+    recorded plan it is the first AdmittanceState in EXECUTING, else the first message of the bag.
     """
     per_side = (joint_states_topic, wrench_topic, contact_wrench_topic, state_topic)
     topics = [PLAN_TOPIC, OBJECT_POSE_TOPIC] + [f(s) for s in SIDES for f in per_side]
     b = read_bag(bag, topics)
-    rec_plan = b.messages.get(PLAN_TOPIC, [])
-    t0_ns = None
-    if rec_plan:
-        t0_ns = _stamp_ns(rec_plan[-1][1]) or rec_plan[-1][0]
+    recorded = [(_stamp_ns(m) or log, plan_from_msg(m, Plan.from_dict, SCHEMA))
+                for log, m in b.messages.get(PLAN_TOPIC, [])]
+    fresh = [k for k, (_, p) in enumerate(recorded) if "replanned_from" not in p.extras] or [0]
+    replans = recorded[fresh[-1] + 1:]
+    t0_ns = recorded[fresh[-1]][0] if recorded else None
     if plan is None:
-        if not rec_plan:
+        if not recorded:
             raise ConfigError("--plan", f"{os.fspath(bag)} has no {PLAN_TOPIC} message; pass the plan.json with --plan")
-        plan, source = plan_from_msg(rec_plan[-1][1], Plan.from_dict, SCHEMA), f"recorded {PLAN_TOPIC}"
+        plan, source = recorded[fresh[-1]][1], f"recorded {PLAN_TOPIC}"
     else:
         source = "--plan"
     if t0_ns is None:
@@ -151,6 +180,13 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
             data.states.append((ts, s, str(m.state_name), str(m.reason), float(m.friction_ratio),
                                 bool(m.slip_detected)))
     data.states.sort()
+    # the stamps (s, printed to 1 ms) the controllers say they switched at
+    switches = {float(r[len(SWITCHED):].split(" ", 1)[0]) for _, _, _, r, _, _ in data.states if r.startswith(SWITCHED)}
+    for stamp_ns, replan in replans:
+        if any(abs(ts - stamp_ns * 1e-9) < 1.5e-3 for ts in switches):
+            at = (stamp_ns - t0_ns) * 1e-9
+            data.plan = spliced(data.plan, at, replan)
+            data.switched_at.append(at)
     return data
 
 
@@ -319,6 +355,7 @@ class RunMetrics:
     grasp_window: tuple[float, float]  # s, [0, the release or the last sample]
     released: bool  # whether the grasp window ends at a recorded release (RELEASING/IDLE)
     recovered: bool
+    switched_at: list[float] = field(default_factory=list)  # s, re-plans spliced into the executed plan there
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -472,5 +509,5 @@ def compute_metrics(data: RunData) -> RunMetrics:
         transitions=transitions,
         aborts=sum(1 for _, _, n, _ in transitions if n == "ABORTED"),
         slip_flags=controller_slip_flags(data, window), grasp_window=(window[0], window[1]), released=released,
-        recovered=data.recovered,
+        recovered=data.recovered, switched_at=list(data.switched_at),
     )

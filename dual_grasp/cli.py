@@ -205,7 +205,7 @@ def _demo(args: argparse.Namespace) -> int:
     opts = DemoOptions(out=args.out, motion=None if args.path else args.motion, path=args.path, scene=args.scene,
                        fp_mode=args.fp_mode, realtime=args.realtime, processes=args.processes, hold=args.hold,
                        intervals=args.intervals, video=args.video, fidelity=args.fidelity, seed=args.seed,
-                       faults=tuple(args.fault))
+                       faults=tuple(args.fault), robust=args.robust, mass_change=args.mass_change)
     try:
         res = run_demo(opts)
     except DemoInterrupted as exc:
@@ -270,6 +270,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="wall-clock paced simulator (default: lockstep)")
     p.add_argument("--processes", action="store_true", help="each node as its own process over DDS")
     p.add_argument("--video", action="store_true", help="also render the run offscreen to run.mp4 (one process only)")
+    p.add_argument("--robust", action="store_true", help="plan for every box of the scene's uncertainty: section")
+    p.add_argument("--mass-change", default="", metavar="FACTOR@T",
+                   help="the simulated box's mass x FACTOR at T s after s = 0, then a re-plan through the planner "
+                        "service that the controllers switch to on the fly (a heavier box needs --robust)")
     _add_fidelity_args(p)
     p.set_defaults(func=_demo)
     p = sub.add_parser("request", help="ask a running planner_node for a plan (/planner/plan_grasp), like "

@@ -1,4 +1,8 @@
-"""``dual-grasp demo --processes``: each node as its console script, talking over DDS on localhost."""
+"""``dual-grasp demo --processes``: each node as its console script, talking over DDS on localhost.
+
+With a mass change the re-plan is requested once the controllers' states pass its time; their reasons tell
+when they switched (a refusal is only in their logs, ``logs/admittance_<side>.log``).
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,14 @@ from collections.abc import Callable
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING
 
-from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
+from dual_grasp.app.demo_types import (
+    DemoInterrupted,
+    DemoOptions,
+    DemoResult,
+    accept_plan,
+    replan_end,
+    replan_line,
+)
 from dual_grasp.app.processes import RT_PRIORITY, NodeProcesses
 from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
@@ -19,11 +30,12 @@ from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.topics import CLOCK_TOPIC, OBJECT_POSE_TOPIC, command_topic, joint_states_topic, state_topic
 
 if TYPE_CHECKING:
-    pass
+    from dual_grasp.sim.simulator import MassChange
 
 
 def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
-                   res: DemoResult, stop: threading.Event) -> object:
+                   res: DemoResult, stop: threading.Event,
+                   replan: tuple[MassChange, PlanRequest] | None = None) -> object:
     import rclpy
     from dual_grasp_msgs.msg import AdmittanceState
     from dual_grasp_msgs.srv import PlanGrasp
@@ -31,6 +43,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64MultiArray
 
+    from dual_grasp.control.supervisor import SWITCHED
     from dual_grasp.nodes._runner import sched_fifo
     from dual_grasp.nodes.interfaces import PLAN_SERVICE
 
@@ -50,9 +63,14 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
     try:
         # the run's clock from the controllers' states (100 Hz), not /clock (500 Python callbacks a second)
         clock = [0.0]
+        switched: dict[str, list[float]] = {s: [] for s in SIDES}  # s, the stamps each controller switched at
 
         def on_state(m: AdmittanceState) -> None:
             clock[0] = max(clock[0], m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+            if m.reason.startswith(SWITCHED):
+                stamp = float(m.reason[len(SWITCHED):].split(" ", 1)[0])
+                if stamp not in switched[m.side]:
+                    switched[m.side].append(stamp)
 
         for s in SIDES:
             node.create_subscription(AdmittanceState, state_topic(s), on_state, 10)
@@ -87,14 +105,19 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         interrupted = False
         kills = [(f.t, f.side) for f in FaultSchedule.from_specs(list(opts.faults)).faults if f.kind == "kill"]
         try:
+            asked: list = []  # the re-plan's (future, sim time of the request), once asked
+
             def progressed() -> bool:
                 bar.update(clock[0], phase(clock[0], t_start, plan.t_e))
+                if replan is not None and not asked and clock[0] - t_start >= replan[0].t:
+                    asked.append((client.call_async(request_msg(replan[1])), clock[0]))
                 for t_kill, side in [k for k in kills if clock[0] - t_start >= k[0]]:
                     kills.remove((t_kill, side))
                     procs.kill(f"admittance_{side}")
                     print(f"fault kill:{side}@{t_kill:g}: admittance_{side} killed (SIGKILL) at t = "
                           f"{clock[0] - t_start:.3f} s", file=sys.stderr)
-                return clock[0] >= t_end
+                # a re-plan that ends later than the running plan: the run (and its hold) ends after it
+                return clock[0] >= max([t_end] + [replan_end(f, opts.hold) for f, _ in asked if f.done()])
 
             wait(progressed, "the execution", 60.0 + 20.0 * t_end)
         except DemoInterrupted:
@@ -111,6 +134,8 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                     p.publish(Float64MultiArray(data=[0.0] * 6))
                 ex.spin_once(timeout_sec=0.01)
         procs.stop(["recorder_node"])
+        if replan is not None:
+            res.replan = replan_line(replan, asked, switched, t_start, res)
         if interrupted:
             raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
         return plan

@@ -27,6 +27,13 @@ runs in C++ (``spin_until_future_complete``) until the fake hardware pauses itse
 progress and signals are handled on a 0.1 s steady timer. AdmittanceState is published every
 ``state_decimation``-th step and on every state change (5 here: 100 Hz, the transitions exact).
 
+With ``mass_change`` (``FACTOR@T``) the simulator scales the box's mass and inertia by FACTOR at T s after s = 0;
+as soon as its clock passes T the demo asks ``/planner/plan_grasp`` for a re-plan from the running plan's state at
+T + :data:`~dual_grasp.app.demo_types.REPLAN_REACTION` for the new mass (``replan_at``, ``scene_yaml``), the
+controllers switch to it at its stamp, and ``DemoResult.replan`` says when it was solved and switched. A heavier
+box needs a robust first plan (``robust``): a nominal plan's squeeze sits just above the friction need and f_p
+cannot jump, so the re-plan would be refused; without it such a run is refused up front.
+
 SIGINT/SIGTERM during a run: the controllers are stopped (zero velocity commanded and recorded),
 the MCAP is finalised, and the run ends with :class:`DemoInterrupted`.
 """
@@ -47,6 +54,7 @@ import yaml
 
 from dual_grasp.app.across_processes import run_processes
 from dual_grasp.app.demo_types import (
+    REPLAN_REACTION,
     START_MARGIN,
     STATE_DECIMATION,
     VIDEO_FPS,
@@ -61,6 +69,7 @@ from dual_grasp.model.path import load_path, motion_path
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.sim.driver import fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
+from dual_grasp.sim.simulator import MassChange
 
 if TYPE_CHECKING:
     pass
@@ -79,7 +88,32 @@ def _plan_request(opts: DemoOptions, start_delay: float) -> PlanRequest:
     else:
         motion_path(opts.motion or "")
     return PlanRequest(motion="" if opts.path is not None else opts.motion or "", path=opts.path,
-                       fp_mode=opts.fp_mode, start_delay=start_delay, intervals=int(opts.intervals))
+                       fp_mode=opts.fp_mode, start_delay=start_delay, intervals=int(opts.intervals),
+                       robust=opts.robust)
+
+
+def mass_change(opts: DemoOptions) -> MassChange | None:
+    """The run's ``--mass-change``, checked (ConfigError naming the flag)."""
+    change = MassChange.parse(opts.mass_change, "--mass-change")
+    if change is None:
+        return None
+    if change.factor > 1.0 and not opts.robust:
+        raise ConfigError("--mass-change", f"a box {change.factor - 1:.0%} heavier needs --robust: a nominal plan's "
+                                           "squeeze cannot hold it, nor can a re-plan raise it at once")
+    return change
+
+
+def replan_request(opts: DemoOptions, change: MassChange, fp_mode: str) -> PlanRequest:
+    """The PlanGrasp re-plan after ``change``: from the running plan's state REPLAN_REACTION s after it, for the
+    scene with the box's mass (and an explicit inertia) scaled by the change's factor."""
+    doc = yaml.safe_load(FsPath(load_scene(opts.scene).source).read_text(encoding="utf-8"))
+    box = doc["box"]
+    box["mass"] = float(box["mass"]) * change.factor
+    if box.get("inertia") is not None:
+        box["inertia"] = [[float(x) * change.factor for x in row] for row in box["inertia"]]
+    reaction = REPLAN_REACTION["processes" if opts.processes else "realtime" if opts.realtime else "lockstep"]
+    return PlanRequest(fp_mode=fp_mode, scene_yaml=yaml.safe_dump(doc, sort_keys=False),
+                       replan_at=change.t + reaction)
 
 
 def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
@@ -94,6 +128,7 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
         # nothing streamed before the plan: the 500 Hz loops at SCHED_FIFO would starve the planner and the recorder
         "fake_hardware_node": {"mode": "realtime" if opts.realtime else "lockstep", "scene_file": scene,
                                "fidelity": opts.fidelity, "seed": int(opts.seed), "fault": ",".join(opts.faults),
+                               "mass_change": opts.mass_change.strip(),
                                "stream_at_rest": False,
                                **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
         # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
@@ -148,6 +183,7 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         raise ConfigError("--video", "is supported in one process only; drop --processes")
     start_delay = load_gains().presqueeze_time + START_MARGIN["realtime" if opts.realtime else "lockstep"]
     req = _plan_request(opts, start_delay)  # bad input ends here, before anything is written
+    change = mass_change(opts)
     fidelity_profile(opts.fidelity, opts.seed)
     faults = FaultSchedule.from_specs(list(opts.faults))
     if any(f.kind == "kill" for f in faults.faults) and not (opts.processes and opts.realtime):
@@ -165,11 +201,12 @@ def run_demo(opts: DemoOptions) -> DemoResult:
         from dual_grasp.sim.render import QposFrames
 
         frames = QposFrames(VIDEO_FPS)
+    replan = None if change is None else (change, replan_request(opts, change, opts.fp_mode))
     with _stop_on_signals() as stop:
         if opts.processes:
-            plan = run_processes(opts, params, req, start_delay, res, stop)
+            plan = run_processes(opts, params, req, start_delay, res, stop, replan)
         else:
-            plan = run_in_process(opts, params, req, start_delay, res, stop, frames)
+            plan = run_in_process(opts, params, req, start_delay, res, stop, frames, replan)
     if opts.processes:
         from dual_grasp.recording.bag import read_bag
 

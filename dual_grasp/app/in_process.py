@@ -1,7 +1,8 @@
 """``dual-grasp demo`` in one process: every node on one ``rclpy.experimental.EventsExecutor``.
 
 The executor loops in C++ (``spin_until_future_complete``) until the fake hardware pauses itself at the end
-time; progress and signals are handled on a 0.1 s steady timer.
+time; progress and signals are handled on a 0.1 s steady timer. With a mass change, the re-plan is requested from
+the simulator's step callback at the first step past its time, so the request goes out at a known sim time.
 """
 
 from __future__ import annotations
@@ -12,7 +13,14 @@ from pathlib import Path as FsPath
 from typing import TYPE_CHECKING
 
 from dual_grasp import topics
-from dual_grasp.app.demo_types import DemoInterrupted, DemoOptions, DemoResult, accept_plan
+from dual_grasp.app.demo_types import (
+    DemoInterrupted,
+    DemoOptions,
+    DemoResult,
+    accept_plan,
+    replan_end,
+    replan_line,
+)
 from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.control.gains import load_gains
@@ -20,10 +28,12 @@ from dual_grasp.model.scene import SIDES
 
 if TYPE_CHECKING:
     from dual_grasp.sim.render import QposFrames
+    from dual_grasp.sim.simulator import MassChange
 
 
 def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
-                    res: DemoResult, stop: threading.Event, frames: QposFrames | None = None) -> object:
+                    res: DemoResult, stop: threading.Event, frames: QposFrames | None = None,
+                    replan: tuple[MassChange, PlanRequest] | None = None) -> object:
     import rclpy
     from dual_grasp_msgs.srv import PlanGrasp
     from rclpy.clock import Clock, ClockType
@@ -60,8 +70,25 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
         plan, t_start = accept_plan(future.result(), res)
         t_zero, t_end = t_start - start_delay, t_start + plan.t_e + opts.hold
         bar = Progress(t_zero, t_end)
-        if frames is not None:
-            hw.on_step = lambda sim: frames.sample(sim.data)
+        hooks = [] if frames is None else [lambda sim: frames.sample(sim.data)]
+        asked: list = []  # the re-plan's (future, sim time of the request), once asked
+        if replan is not None:
+            change, replan_req = replan
+
+            def ask(_sim: object) -> None:
+                if not asked and hw.stamp - t_start >= change.t:
+                    asked.append((client.call_async(request_msg(replan_req)), hw.stamp))
+                    asked[0][0].add_done_callback(extend)
+
+            def extend(answer: Future) -> None:
+                """A re-plan that ends later than the running plan: the run (and its hold) ends after it."""
+                end = replan_end(answer, opts.hold)
+                if end > t_end and not finished.done():
+                    hw.pause_at(end).add_done_callback(lambda _: finished.set_result(True))
+
+            hooks.append(ask)
+        if hooks:
+            hw.on_step = lambda sim: [h(sim) for h in hooks]
         # The executor loops in C++ until the simulator has paused itself at t_end (True) or a signal
         # came (False): no Python per message; progress and signals on a steady 0.1 s timer (its
         # timeout is not checked while events keep coming).
@@ -93,6 +120,9 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
         hw.paused = True
         drain(ex, rec)
         res.recorded = rec.close()
+        if replan is not None:
+            res.replan = replan_line(replan, asked, {c.side: c.ctrl.switched_at for c in ctrls}, t_start, res,
+                                     {c.side: c.refused for c in ctrls})
         # the readings' topics (the /clock at t = 0 that the node sends on start-up predates the recorder)
         res.published = {topics.CLOCK_TOPIC: hw.published, topics.OBJECT_POSE_TOPIC: hw.published}
         for s in SIDES:
@@ -102,7 +132,8 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
         for c in ctrls:
             res.published[topics.command_topic(c.side)] = c.commands_published
             res.published[topics.state_topic(c.side)] = c.states_published
-        res.published[topics.PLAN_TOPIC] = 1
+        replanned = bool(asked) and asked[0][0].done() and asked[0][0].result().success
+        res.published[topics.PLAN_TOPIC] = 1 + replanned  # the re-plan is published on the plan topic too
         if interrupted:
             raise DemoInterrupted(f"interrupted at t = {res.sim_time:.2f} s; robots stopped, {res.bag} finalised")
         # release the grasp (not recorded: the box is let go)
@@ -117,3 +148,4 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
         for n in nodes:
             n.destroy_node()
         rclpy.try_shutdown()
+

@@ -26,6 +26,9 @@ class PlanRequest:
     start_delay: float | None = None  # s
     intervals: int = 0
     publish: bool = True
+    robust: bool = False
+    scene_yaml: str = ""  # inline scene (e.g. a new mass estimate); "" = the node's
+    replan_at: float = -1.0  # s, >= 0: re-plan from the last published plan at this time
 
 
 def request_msg(req: PlanRequest) -> object:
@@ -35,7 +38,8 @@ def request_msg(req: PlanRequest) -> object:
     return PlanGrasp.Request(
         motion=req.motion, path_yaml=req.path.read_text(encoding="utf-8") if req.path else "",
         fp_mode=req.fp_mode, friction_model=req.friction_model, intervals=req.intervals, publish=req.publish,
-        start_delay=-1.0 if req.start_delay is None else req.start_delay,
+        start_delay=-1.0 if req.start_delay is None else req.start_delay, robust=req.robust,
+        scene_yaml=req.scene_yaml, replan_at=req.replan_at,
     )  # fmt: skip
 
 

@@ -34,6 +34,8 @@ def summary_table(res: DemoResult) -> str:
         f"speed     {res.realtime_factor:.2f}x real time ({res.sim_time:.2f} s sim in {res.exec_wall:.2f} s wall); "
         f"planning {res.plan_wall:.1f} s; total {res.total_wall:.1f} s",
     ]
+    if res.replan:
+        lines.append(res.replan)
     if res.published:
         lost = {k: v - res.recorded.get(k, 0) for k, v in res.published.items() if v != res.recorded.get(k, 0)}
         lines.append("recording: " + ("no message lost" if not lost else f"LOST {lost}") +

@@ -171,6 +171,7 @@ class AdmittanceNode(Node):
         self._t_watch = -math.inf
         self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
         self._switches = 0  # re-plans switched to in this run, as logged
+        self.refused: list[str] = []  # why each re-plan was refused, oldest first
         self.pub_state = self.create_publisher(AdmittanceState, state_topic(side), 10)
         self._zero = self.create_client(Trigger, driver_service(side, "zero_ftsensor"))
         self._stop_clients = [self.create_client(Trigger, driver_service(self.other, name))
@@ -225,6 +226,7 @@ class AdmittanceNode(Node):
         if self.ctrl.state in MOVING:  # a plan while the box moves can only take over at its stamp, without a jump
             refused = self.ctrl.offer_plan(plan, t_start, t)
             if refused:
+                self.refused.append(refused)
                 self.get_logger().error(f"re-plan refused at t = {t:.3f} s, the running plan goes on: {refused}")
             else:
                 freeze_heap()

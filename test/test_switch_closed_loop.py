@@ -57,3 +57,38 @@ def test_the_box_is_held_through_the_mass_change_and_the_switch(run):
     # the plan finishes when the re-plan ends (run.t_e: the switch time + the re-plan's duration)
     k_hold = next(k for k, j, state, _ in run.transitions if j == 0 and state == int(State.HOLDING))
     assert run.t[k_hold] - run.t_start == pytest.approx(run.t_e, abs=0.01)
+
+
+def test_the_simulator_scales_the_box_mass_and_inertia(scene):
+    from dual_grasp.app.closed_loop import hold_plan
+    from dual_grasp.model.kinematics import UR10E_DH
+    from dual_grasp.sim.simulator import Simulator
+
+    plan = hold_plan(scene, np.array([0.6, 0.0, 0.45]), np.zeros(3), 30.0)
+    box = np.eye(4)
+    box[:3, 3] = plan.samples.r[0]
+    sim = Simulator(scene, UR10E_DH, box, plan.samples.q_left[0], plan.samples.q_right[0])
+    b = sim._box_body
+    inertia, world = sim.model.body_inertia[b].copy(), float(sim.model.body_subtreemass[0])
+    assert sim.scale_box_mass(1.2) == pytest.approx(1.2 * scene.mass)
+    np.testing.assert_allclose(sim.model.body_inertia[b], 1.2 * inertia)
+    assert sim.model.body_subtreemass[0] == pytest.approx(world + 0.2 * scene.mass)
+
+
+@pytest.mark.parametrize("spec", ["1.2", "x@1", "1.2@-0.5", "0@1", "11@1", "1.2@inf", "1.2@nan"])
+def test_a_bad_mass_change_names_the_parameter(spec):
+    from dual_grasp.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^mass_change: .* is not FACTOR@T"):
+        MassChange.parse(spec, "mass_change")
+    assert MassChange.parse(" ", "mass_change") is None and MassChange.parse("1.2@1", "x") == MassChange(1.2, 1.0)
+
+
+def test_the_fake_hardware_refuses_a_bad_mass_change_parameter(ros):
+    from rclpy.parameter import Parameter
+
+    from dual_grasp.errors import ConfigError
+    from dual_grasp.nodes.fake_hardware_node import FakeHardwareNode
+
+    with pytest.raises(ConfigError, match=r"^mass_change: '1\.2@' is not FACTOR@T"):
+        FakeHardwareNode([Parameter("mass_change", value="1.2@")])

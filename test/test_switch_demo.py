@@ -67,3 +67,19 @@ def test_a_bad_mass_change_is_one_line_naming_the_flag_exit_2(flags, says, tmp_p
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and says in err, err
     assert not (tmp_path / "run").exists()
+
+
+def test_a_replan_that_arrives_after_its_stamp_is_refused_and_reported(tmp_path, capfd, monkeypatch):
+    """No reaction time: the re-plan is stamped at the mass change itself, so it reaches the controllers after its
+    stamp; both refuse it, the robust plan goes on (and holds the heavier box), the analysis splices nothing."""
+    monkeypatch.setitem(REPLAN_REACTION, "lockstep", 0.0)
+    out = tmp_path / "late"
+    code = cli_main(["demo", "--motion", "3d1", "--intervals", "20", "--hold", "0.2", "--robust",
+                     "--mass-change", f"1.2@{T_MASS}", "--out", str(out)])
+    text = capfd.readouterr().out  # capfd: the EventsExecutor's faulthandler needs a real stderr
+    line = next(x for x in text.splitlines() if x.startswith("re-plan: "))
+    late = r"NOT \(it arrived [0-9.]+ ms after its stamp"
+    assert re.search(rf"switched: left {late} .*\), right {late}", line), line
+    data = load_run(out / "run.mcap")
+    assert data.switched_at == [] and data.plan.t_e == pytest.approx(Plan.read_json(out / "plan.json").t_e)
+    assert code == 0 and "box held: yes" in text

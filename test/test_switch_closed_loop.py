@@ -92,3 +92,20 @@ def test_the_fake_hardware_refuses_a_bad_mass_change_parameter(ros):
 
     with pytest.raises(ConfigError, match=r"^mass_change: '1\.2@' is not FACTOR@T"):
         FakeHardwareNode([Parameter("mass_change", value="1.2@")])
+
+
+def test_an_admittance_node_does_not_load_a_replan_as_a_fresh_plan(ros, scene):
+    """A re-plan starts moving: a controller with no running plan (IDLE here) refuses it with one line instead of
+    pre-squeezing towards its moving start."""
+    from dual_grasp.nodes.admittance_node import AdmittanceNode
+
+    running = plan_grasp(scene, motion_path("6d1"), "variable", PlanOptions(intervals=16, refine=False))
+    replan = plan_grasp(scene, motion_path("6d1"), "variable", start=start_at(running, 0.5))
+    node = AdmittanceNode(name="admittance_left")
+    try:
+        node._pending = (replan, 10.0)
+        node._take_plan(1.0)
+        assert node.ctrl.state == State.IDLE and node.ctrl.ref is None
+        assert node.refused == ["the controller is IDLE, not EXECUTING"]
+    finally:
+        node.destroy_node()

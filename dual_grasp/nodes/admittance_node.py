@@ -19,11 +19,11 @@ Parameters (:data:`PARAMS`, each with its unit and valid values): ``side`` ('lef
 
 State changes are logged at INFO with their reason; HOLDING means the plan has been executed. A plan
 whose stamp leaves less than the gains' ``presqueeze_time`` is refused (the node stays as it was and says
-why). A plan received while the plan moves the arm (EXECUTING, STOPPING) is a re-plan: it takes over at its
-stamp without a jump if it starts there from the running plan's state, else it is refused with one error line
-and the running plan goes on (:meth:`dual_grasp.control.supervisor.Supervisor.offer`). On every way out
-(SIGINT, SIGTERM, an error) the node commands zero velocity first: the UR forward velocity controller would
-otherwise keep the last command.
+why). A plan received while the plan moves the arm (EXECUTING, STOPPING), and a re-plan (``replanned_from`` in
+its extras) in any state, can only take over the running plan: at its stamp without a jump if it starts there
+from the running plan's state, else it is refused with one error line and the running plan (if any) goes on
+(:meth:`dual_grasp.control.supervisor.Supervisor.offer`). On every way out (SIGINT, SIGTERM, an error) the node
+commands zero velocity first: the UR forward velocity controller would otherwise keep the last command.
 
 ``trigger: joint_states`` (recommended with hardware, and what the simulator is run with) steps once
 per joint state of its own arm, on its stamp, with the newest wrench of each arm (their ages checked
@@ -223,7 +223,9 @@ class AdmittanceNode(Node):
         the hardware's clock is unknown (the simulator only starts it when it has the plan too)."""
         plan, t_start = self._pending
         self._pending = None
-        if self.ctrl.state in MOVING:  # a plan while the box moves can only take over at its stamp, without a jump
+        # a plan while the box moves can only take over at its stamp, without a jump; a re-plan starts moving, so it
+        # can only take over a running plan (loaded as a fresh one it would start from rest where the box is not)
+        if self.ctrl.state in MOVING or "replanned_from" in plan.extras:
             refused = self.ctrl.offer_plan(plan, t_start, t)
             if refused:
                 self.refused.append(refused)

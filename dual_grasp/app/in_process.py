@@ -88,7 +88,11 @@ def run_in_process(opts: DemoOptions, params: FsPath, req: PlanRequest, start_de
 
             hooks.append(ask)
         if hooks:
-            hw.on_step = lambda sim: [h(sim) for h in hooks]
+            def on_step(sim: object) -> None:
+                for hook in hooks:
+                    hook(sim)
+
+            hw.on_step = on_step
         # The executor loops in C++ until the simulator has paused itself at t_end (True) or a signal
         # came (False): no Python per message; progress and signals on a steady 0.1 s timer (its
         # timeout is not checked while events keep coming).

@@ -137,37 +137,55 @@ def test_joint_speed_limits_hold_on_every_command(scene, gains, plan):
 
 
 @pytest.mark.parametrize("fault", ["stale_wrench", "stale_q", "nan_wrench", "nan_q"])
-def test_faults_abort_braking_to_zero_velocity_until_a_new_plan(scene, gains, plan, fault):
-    c = _ctrl("left", scene, gains, plan, t_start=0.0)
-    q = _q0(plan, "left")
+def test_lost_inputs_while_moving_halt_blind_until_they_return(scene, gains, short_plan, fault):
+    plan = short_plan
+    tau0 = 0.5 * plan.t_e
+    c = _ctrl("left", scene, gains, plan, t_start=-tau0)  # the first step is half-way: the arm moves
+    q = plan.samples.q_left[int(np.searchsorted(plan.samples.t, tau0))]
     cmd = c.step(0.0, q, ZERO, ZERO, DT, stamps=(0.0, 0.0, 0.0))
     assert cmd.state == State.EXECUTING
     t = 0.010
-    stamps, wl, qq = (t, t, t), ZERO, q
-    if fault == "stale_wrench":
-        stamps = (t, t, t - 0.021)
-    elif fault == "stale_q":
-        stamps = (t - 0.025, t, t)
-    elif fault == "nan_wrench":
-        wl = np.full(6, np.nan)
-    else:
-        qq = q.copy()
-        qq[2] = np.nan
+
+    def lost(now: float) -> tuple:
+        """(q, wrench_left, stamps) of a step at ``now`` whose inputs are still unusable."""
+        stamps, wl, qq = (now, now, now), ZERO, q
+        if fault == "stale_wrench":
+            stamps = (now, now, t - 0.021)
+        elif fault == "stale_q":
+            stamps = (t - 0.025, now, now)
+        elif fault == "nan_wrench":
+            wl = np.full(6, np.nan)
+        else:
+            qq = q.copy()
+            qq[2] = np.nan
+        return qq, wl, stamps
+
     tau = c.supervisor.run.tau
+    qq, wl, stamps = lost(t)
     cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
-    assert cmd.state == State.ABORTED and cmd.reason
+    assert cmd.state == State.STOPPING and cmd.reason.startswith("halt: ") and cmd.diagnostics is None
     ref = c.ref
+    assert np.any(cmd.qd)
     np.testing.assert_allclose(cmd.qd, ref.qd[ref.index(tau)], err_msg="blind halt: the plan's joint velocities")
     T = gains.halt_time
-    half = c.step(t + T / 2, q, ZERO, ZERO, DT, stamps=(t + T / 2,) * 3)
-    assert half.state == State.ABORTED, "a fault latches"
+    qq, wl, stamps = lost(t + T / 2)
+    half = c.step(t + T / 2, qq, wl, ZERO, DT, stamps=stamps)
+    assert half.state == State.STOPPING and half.diagnostics is None, "still blind"
     # λ = 1/2, τ advanced by ∫λ = 3T/8
     np.testing.assert_allclose(half.qd, 0.5 * ref.qd[ref.index(tau + 3 * T / 8)], atol=1e-12)
-    t += gains.halt_time
+    back = t + T / 2 + DT
+    cmd = c.step(back, q, ZERO, ZERO, DT, stamps=(back,) * 3)
+    assert cmd.state == State.STOPPING and cmd.diagnostics is not None, "inputs back: the halt closes the loop again"
+    assert cmd.diagnostics.f_p_desired == pytest.approx(float(np.interp(c.supervisor.run.tau, plan.samples.t,
+                                                                         plan.samples.f_p))), "squeeze kept"
+    t += T + 2 * DT
     cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t,) * 3)
-    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest after halt_time"
-    c.load_plan(plan, t + 2 * DT)
-    cmd = c.step(t + 2 * DT, q, ZERO, ZERO, DT, stamps=(t + 2 * DT,) * 3)
+    assert cmd.state == State.HOLDING and "squeeze kept" in cmd.reason
+    qq, wl, stamps = lost(t + DT)
+    cmd = c.step(t + DT, qq, wl, ZERO, DT, stamps=stamps)
+    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "lost at rest: zero velocity"
+    c.load_plan(plan, t + 3 * DT)
+    cmd = c.step(t + 3 * DT, _q0(plan, "left"), ZERO, ZERO, DT, stamps=(t + 3 * DT,) * 3)
     assert cmd.state == State.EXECUTING, "a new plan re-arms"
 
 

@@ -50,7 +50,7 @@ class Driver:
 
 # ------------------------------------------------------------------------------------ row 5
 @pytest.mark.parametrize("fault", ["stale joint state", "stale wrench", "NaN wrench", "NaN joint state"])
-def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_plan(scene, short_plan, fault):
+def test_row5_fault_halts_blind_and_closes_the_loop_again_when_inputs_return(scene, short_plan, fault):
     d = Driver(scene, short_plan)
     for _ in range(100):
         cmd = d.step(30.0)
@@ -68,17 +68,22 @@ def test_row5_fault_brakes_to_zero_velocity_aborted_and_rearms_only_on_a_new_pla
         q = q.copy()
         q[0] = np.nan
     cmd = d.ctrl.step(t, q, w, _wrench(30.0), DT, stamps=stamps)
-    # moving: a blind halt along the plan, its joint velocities ramped linearly to rest within halt_time
-    assert cmd.state == State.ABORTED and np.allclose(cmd.qd, ref.qd[ref.index(tau)]) and cmd.reason
+    # moving: the fail-safe halt, blind along the plan (its joint velocities ramped linearly to rest within
+    # halt_time) while the inputs are unusable
+    assert cmd.state == State.STOPPING and np.allclose(cmd.qd, ref.qd[ref.index(tau)]) and cmd.diagnostics is None
+    assert cmd.reason.startswith("halt: ")
     assert ("ms old (limit 20 ms)" if fault.startswith("stale") else "NaN or inf") in cmd.reason
     # 19 ms old is still fresh: the bound is 20 ms
     ok = AdmittanceController("left", scene, Arm.from_setup(scene.left), load_gains(), short_plan, 0.0)
     assert ok.step(0.1, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(0.081, 0.1, 0.1)).state == State.EXECUTING
     halt = d.ctrl.gains.halt_time
+    t1 = t + DT
+    cmd = d.ctrl.step(t1, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(t1,) * 3)
+    assert cmd.state == State.STOPPING and cmd.diagnostics is not None, "inputs back: the halt closes the loop"
     for k in range(5):
         tk = t + halt + (k + 1) * DT
         cmd = d.ctrl.step(tk, d.q(), _wrench(30.0), _wrench(30.0), DT, stamps=(tk,) * 3)
-        assert cmd.state == State.ABORTED and not np.any(cmd.qd), "at rest, latched until a new plan"
+        assert cmd.state == State.HOLDING and "squeeze kept" in cmd.reason, "at rest, holding the box"
     d.ctrl.load_plan(short_plan, t + halt + 0.5)
     assert d.ctrl.step(t + halt + 0.1, d.q(), _wrench(30.0), _wrench(30.0), DT).state == State.PRESQUEEZE
 

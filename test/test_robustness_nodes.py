@@ -284,17 +284,19 @@ def test_row8_malformed_plan_is_rejected_and_the_previous_one_kept(lockstep, goo
     assert lockstep.step(T_PLAN + 0.602, q0).state == State.HOLDING, "and finishes"
 
 
-def test_row5_nan_wrench_through_the_node_aborts_with_zero_velocity(lockstep, good_plan):
+def test_row5_nan_wrench_through_the_node_halts_and_holds(lockstep, good_plan):
     q0 = good_plan.samples.q_left[0]
     lockstep.start(plan_to_msg(good_plan, _stamp(T_PLAN)), q0)
     assert lockstep.step(T_PLAN + 0.1, q0).state == State.EXECUTING
     st = lockstep.step(T_PLAN + 0.102, q0, np.full(6, math.nan))
-    assert st.state == State.ABORTED and st.reason == "NaN or inf in the left wrench"
-    assert list(st.commanded_qd) == [0.0] * 6
+    assert st.state == State.STOPPING and st.reason == "halt: NaN or inf in the left wrench"
+    assert list(st.commanded_qd) == [0.0] * 6, "blind: the plan's joint velocities (a plan at rest: zero)"
     st = lockstep.step(T_PLAN + 0.104, q0)
-    assert st.state == State.ABORTED and list(st.commanded_qd) == [0.0] * 6, "latched: good data does not re-arm"
+    assert st.state == State.STOPPING and st.f_p_desired > 0, "good data again: the halt closes the loop"
+    st = lockstep.step(T_PLAN + 0.45, q0)
+    assert st.state == State.HOLDING and "squeeze kept" in st.reason, "at rest, holding the box"
     lockstep.publish_plan(plan_to_msg(good_plan, _stamp(T_PLAN + 1.0)))
-    assert lockstep.step(T_PLAN + 0.4, q0).state == State.IDLE, "a new plan in time re-arms"
+    assert lockstep.step(T_PLAN + 0.47, q0).state == State.IDLE, "a new plan in time re-arms"
     assert lockstep.step(T_PLAN + 0.9, q0).state == State.PRESQUEEZE
 
 

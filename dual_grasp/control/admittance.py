@@ -149,6 +149,7 @@ class AdmittanceController:
         self._sign = {s: LastingCondition(SIGN_TIME) for s in SIDES}
         self._qd_last = np.zeros(6)
         self._brake: tuple[float, float] | None = None  # (start time, plan time then) of a blind halt
+        self._blind = False  # the halt in progress runs without usable inputs (lose_inputs)
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_stopped = False
@@ -196,6 +197,7 @@ class AdmittanceController:
             self.offset[side] = np.zeros(6)
             self._sign[side] = LastingCondition(SIGN_TIME)
         self._brake = None
+        self._blind = False
         self._follow = None
         self._grasp = None
         self._qd_last = np.zeros(6)
@@ -226,8 +228,29 @@ class AdmittanceController:
             self._brake = (t, run.tau)
 
     def braking(self, t: float) -> bool:
-        """True while a blind halt (:meth:`abort` while moving) is not yet at rest at time t (s)."""
+        """True while a blind halt (:meth:`abort` while moving, or :meth:`lose_inputs`) is not yet at rest at
+        time t (s)."""
+        if self.supervisor.halting and self._blind:
+            return True
         return self._brake is not None and t - self._brake[0] < self.gains.halt_time
+
+    def lose_inputs(self, t: float, reason: str) -> None:
+        """The inputs are unusable from time t (s): a stream stale or silent, or not finite.
+
+        While the plan moves the arm, the fail-safe halt starts (:meth:`Supervisor.halt`: squeeze kept, plan
+        clock slowing to rest within ``halt_time``) and runs blind — q̇ = q̇_plan(τ)·λ, the feedforward of the
+        other controller's halt — only for as long as the inputs stay unusable: when they return, the halt
+        closes the loop again on pose and squeeze and ends HOLDING. A stream that stalls for a moment then
+        costs a stop, not the box; the blind feedforward alone lets the palms drift apart with the arms' lag
+        (3d1 at 0.9 rad/s: the squeeze fell from 31 N to 13 N in 0.25 s and the box dropped). Not moving:
+        ABORTED at once (zero velocity keeps the palms where they are).
+        """
+        sup = self.supervisor
+        if sup.state in MOVING or sup.halting:
+            self._blind = True
+            sup.halt(t, reason)
+        elif sup.state != State.ABORTED:
+            self.abort(reason)
 
     def check_frame(self, side: str, frame_id: str, expected: str, t: float | None = None) -> str:
         """Abort (see :meth:`abort`) if the ``side`` wrench's ``frame_id`` is not ``expected``; the reason, or ""."""
@@ -272,8 +295,9 @@ class AdmittanceController:
             return self._zero(t)
         fault = input_fault(t, q, wrench_left, wrench_right, stamps, self.gains.stale_timeout)
         if fault:
-            self.abort(fault, t)
+            self.lose_inputs(t, fault)
             return self._zero(t)
+        self._blind = False
         stop_partner = False
         if peers is not None:
             if peers.partner_state is None and sup.run is not None:  # none yet: counted from the pre-squeeze start
@@ -377,10 +401,16 @@ class AdmittanceController:
         return True
 
     def _zero(self, t: float, stop_partner: bool = False) -> Command:
-        """Zero velocity, or the blind halt along the plan after a fault while moving (:meth:`abort`)."""
+        """Zero velocity, or the blind halt along the plan after a fault while moving (:meth:`abort`,
+        :meth:`lose_inputs`)."""
         qd = np.zeros(6)
-        run = self.supervisor.run
-        if self._brake is not None and run is not None:
+        sup = self.supervisor
+        run = sup.run
+        if self._blind and sup.halting and run is not None:
+            sup.setpoint(t)  # the halt's plan clock runs on (and ends HOLDING at rest)
+            lam = max(0.0, 1.0 - (t - run.t_halt) / self.gains.halt_time)
+            qd = run.ref.qd[run.ref.index(run.tau)] * lam
+        elif self._brake is not None and run is not None:
             t0, tau0 = self._brake
             T = self.gains.halt_time
             u = min(max(t - t0, 0.0), T)

@@ -355,7 +355,8 @@ class AdmittanceNode(Node):
         self._on_timer(t)
 
     def _on_watchdog(self) -> None:
-        """trigger joint_states: a stream silent for ``stale_timeout`` while active -> ABORTED, zero velocity.
+        """trigger joint_states: a stream silent for ``stale_timeout`` while active -> the fail-safe halt, blind
+        until the stream returns (``AdmittanceController.lose_inputs``; not moving: ABORTED, zero velocity).
 
         Judged only when the previous tick was on time (≤ 2 periods ago): right after this process was
         descheduled the readings are waiting in the queue, not missing."""
@@ -365,7 +366,7 @@ class AdmittanceNode(Node):
         # on the readings' clock: the last step's time + the steady time since (a step has run whenever the
         # controller is active or braking, so both are finite)
         t = self._t_last + now - self._wall_last
-        if self.ctrl.state == State.ABORTED and self.ctrl.braking(t) and now - self._wall_last > WATCHDOG_PERIOD:
+        if self.ctrl.braking(t) and now - self._wall_last > WATCHDOG_PERIOD:
             self._on_timer(t)  # no steps (own arm's joint states silent): the blind halt's commands come from here
             return
         if not on_time or not self.ctrl.active:
@@ -374,8 +375,8 @@ class AdmittanceNode(Node):
         silence = now - t_rx
         limit = self.ctrl.gains.stale_timeout
         if silence > limit:
-            self.ctrl.abort(f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)", t)
-            self._on_timer(t)  # the blind halt starts, ABORTED published
+            self.ctrl.lose_inputs(t, f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)")
+            self._on_timer(t)  # the blind halt starts, its state published
 
     def _on_timer(self, t: float | None = None) -> None:
         t = self._now() if t is None else t

@@ -1,0 +1,93 @@
+"""The grasp like the cell runs it: ``dual-grasp demo --realtime --processes`` on the ``ur10e`` profile.
+
+Every node as its own console script over DDS, on the system clock, the simulator paced at 500 Hz and the
+controllers stepping on its joint states with their 20 ms silence limits. For each motion × f_p mode × seed
+it runs the demo and prints the exit code, the verdict (box held, palm-to-box motion, worst true friction
+ratio, ε_med / ε_max against the true contact force), the simulator loop's steps/s, p99 and worst period
+error and steps late by more than a period, and the first controller fault; then how many runs held. The
+figures depend on the host's scheduling (see README, "Lockstep and realtime speed"), so run it on a quiet
+machine; the load average before the runs is printed.
+
+    python benchmarks/realtime_bench.py [--motions 3d1 3d2 6d1 6d2] [--modes variable constant] [--seeds 0]
+        [--out runs/realtime_bench]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+LOOP = re.compile(r"realtime loop: \d+ steps, ([\d.]+) steps/s, .*p99 ([\d.]+) ms, max ([\d.]+) ms, (\d+) late")
+
+
+def run(motion: str, mode: str, seed: int, out: Path) -> dict:
+    """One demo run; its figures from metrics.json and the simulator's log."""
+    cmd = [str(Path(sys.executable).parent / "dual-grasp"), "demo", "--realtime", "--processes", "--motion", motion,
+           "--fp-mode", mode, "--seed", str(seed), "--out", str(out)]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    row: dict = {"motion": motion, "mode": mode, "seed": seed, "rc": proc.returncode,
+                 "wall": time.perf_counter() - t0}
+    log = out / "logs" / "fake_hardware_node.log"
+    m = LOOP.search(log.read_text(encoding="utf-8")) if log.exists() else None
+    if m:
+        row.update(rate=float(m[1]), p99=float(m[2]), worst=float(m[3]), late=int(m[4]))
+    metrics = out / "metrics.json"
+    if metrics.exists():
+        d = json.loads(metrics.read_text(encoding="utf-8"))
+        palms = d["palms"].values()
+        row.update(held=d["verdict"]["held"], slip_mm=max(p["slip_mm"] for p in palms),
+                   slip_deg=max(p["slip_deg"] for p in palms), cone=max(p["friction_max"] for p in palms),
+                   eps_med=max(abs(p["eps_med"]) for p in palms), eps_max=max(abs(p["eps_max"]) for p in palms))
+        faults = [why for _, _, state, why in d["transitions"] if state in ("ABORTED", "STOPPING")]
+        row["fault"] = faults[0] if faults else ""
+    else:
+        row.update(held=False, fault=(proc.stderr.strip().splitlines() or ["no metrics.json"])[-1])
+    return row
+
+
+def cell(row: dict, key: str, fmt: str) -> str:
+    return format(row[key], fmt) if key in row else "-"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--motions", nargs="+", default=["3d1", "3d2", "6d1", "6d2"])
+    ap.add_argument("--modes", nargs="+", default=["variable", "constant"], choices=["variable", "constant"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0])
+    ap.add_argument("--out", type=Path, default=Path("runs/realtime_bench"))
+    args = ap.parse_args()
+    print(f"machine: {platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+          f"Linux {platform.release()}, Python {platform.python_version()}; load average before "
+          f"{os.getloadavg()[0]:.2f}")
+    print(f"{'motion':<6} {'f_p':<8} {'seed':>4} {'rc':>3} {'held':>4}  {'mm':>5} {'deg':>5} {'cone':>5} "
+          f"{'eps_med':>7} {'eps_max':>7}  {'steps/s':>7} {'p99 ms':>6} {'max ms':>6} {'late':>4}  fault")
+    rows = []
+    for motion in args.motions:
+        for mode in args.modes:
+            for seed in args.seeds:
+                row = run(motion, mode, seed, args.out / f"{motion}_{mode}_{seed}")
+                rows.append(row)
+                print(f"{motion:<6} {mode:<8} {seed:>4} {row['rc']:>3} {'yes' if row['held'] else 'NO':>4}  "
+                      f"{cell(row, 'slip_mm', '5.2f')} {cell(row, 'slip_deg', '5.2f')} {cell(row, 'cone', '5.3f')} "
+                      f"{cell(row, 'eps_med', '7.2f')} {cell(row, 'eps_max', '7.2f')}  {cell(row, 'rate', '7.1f')} "
+                      f"{cell(row, 'p99', '6.2f')} {cell(row, 'worst', '6.2f')} {cell(row, 'late', '4d')}  "
+                      f"{row['fault'][:90]}", flush=True)
+    held = sum(r["held"] for r in rows)
+    worst = [r["worst"] for r in rows if "worst" in r]
+    print(f"\nheld {held} of {len(rows)}; simulator worst period error median {statistics.median(worst):.1f} ms, "
+          f"max {max(worst):.1f} ms" if worst else f"\nheld {held} of {len(rows)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -138,9 +138,9 @@ def run_closed_loop(
         ``ur10e``: the F/T sensor's errors and the command path of :class:`dual_grasp.sim.driver.DriverArm`.
         The controllers zero the sensors (``zero_ftsensor``) before the pre-squeeze, as the nodes do.
     faults : the fault schedule; every kind acts here: ``stall`` freezes that arm's readings (stamps and
-        values), ``kill`` stops stepping that arm's controller (its arm keeps the last command, the other
-        controller sees it silent and stops that arm through its driver's ``hand_back_control``), ``frame``
-        gives its wrench the wrong ``frame_id``.
+        values), ``stall_wrench`` its wrench alone, ``kill`` stops stepping that arm's controller (its arm keeps
+        the last command, the other controller sees it silent and stops that arm through its driver's
+        ``hand_back_control``), ``frame`` gives its wrench the wrong ``frame_id``.
     truth : the box as it really is (mass, inertia, COM offset e_x/e_y, μ), for the simulator and the
         ground-truth friction ratios (default ``scene``); the box starts with its contact centres where the
         plan puts the palms, so its COM sits where ``truth``'s offsets say.
@@ -200,7 +200,8 @@ def run_closed_loop(
     readings = sim.readings()
     measured = _measure(arms, sim, readings, 1.0 + ft_scale)
     # newest (q, wrench, stamp, qd) received of each arm
-    seen = {side: (readings.q[side], measured[side], 0.0, readings.qd[side]) for side in SIDES}
+    seen = {side: (readings.q[side], 0.0, readings.qd[side]) for side in SIDES}  # joint state: q, stamp, q̇
+    seen_wrench = {side: (measured[side], 0.0) for side in SIDES}  # wrench, stamp
     last: dict[str, Command | None] = dict.fromkeys(SIDES)
     t_last = dict.fromkeys(SIDES, 0.0)
     killed: set[str] = set()
@@ -224,28 +225,32 @@ def run_closed_loop(
             if faults.stalled(side, tk - t_start):
                 t_fault = min(t_fault, tk)
             else:
-                seen[side] = (readings.q[side], measured[side], tk, readings.qd[side])
+                seen[side] = (readings.q[side], tk, readings.qd[side])
+            if faults.wrench_stalled(side, tk - t_start):
+                t_fault = min(t_fault, tk)
+            else:
+                seen_wrench[side] = (measured[side], tk)
         s_prev = tk - t_start
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
             c = ctrl[side]
             # as admittance_node: a step only on fresh readings of all three streams; a stream that is late keeps
             # the last command on the arm until it is stale_timeout old (the watchdog: then the step aborts)
-            ages = [tk - seen[sd][2] for sd in (side, *SIDES)]
+            stamps = (seen[side][1], seen_wrench["left"][1], seen_wrench["right"][1])
+            ages = [tk - ts for ts in stamps]
             waiting = max(ages) > 0.0 and max(ages) <= gains.stale_timeout and c.state != State.ABORTED
             if side not in killed and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
                 partner = last[other]
-                fresh = tk - seen[other][2] <= gains.stale_timeout
+                fresh = tk - seen[other][1] <= gains.stale_timeout
                 peers = Peers(program_running=(arms["left"].program_running, arms["right"].program_running),
                               speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
                               partner_state=None if partner is None else partner.state,
                               partner_reason="" if partner is None else partner.reason,
                               partner_age=tk - t_last[other], partner_q=seen[other][0] if fresh else None,
-                              partner_qd=seen[other][3] if fresh else None)
-                stamps = (seen[side][2], seen["left"][2], seen["right"][2])
-                cmd = c.step(tk, seen[side][0], seen["left"][1], seen["right"][1], dt, stamps, peers)
+                              partner_qd=seen[other][2] if fresh else None)
+                cmd = c.step(tk, seen[side][0], seen_wrench["left"][0], seen_wrench["right"][0], dt, stamps, peers)
                 notes.extend(c.notes)
                 c.notes.clear()
                 if cmd.stop_partner:

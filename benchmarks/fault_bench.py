@@ -19,6 +19,8 @@ import os
 import platform
 import time
 
+import numpy as np
+
 from dual_grasp.app.closed_loop import run_closed_loop
 from dual_grasp.control.admittance import State
 from dual_grasp.model.path import motion_path
@@ -44,6 +46,19 @@ def _reason(res) -> str:
         if state == State.ABORTED or reason.startswith("halt"):
             return reason
     return "-"
+
+
+def _refusal(res) -> str:
+    """For a start refused in the pre-squeeze: how long into it, and how long after the true normal force of a
+    palm passed 2 N (``sign_force``: where a sensor of the wrong sign reads -2 N, what the sign check watches)."""
+    t = res.t - res.t_start
+    pre = [k for k, _, state, _ in res.transitions if state == State.PRESQUEEZE]
+    ab = [k for k, _, state, _ in res.transitions if state == State.ABORTED]
+    if not pre or not ab:
+        return ""
+    wrong = pre[0] + np.flatnonzero(res.f_n_true[pre[0]:].max(axis=1) > 2.0)
+    after = f", {1e3 * (t[ab[0]] - t[wrong[0]]):.0f} ms after the true force passed 2 N" if wrong.size else ""
+    return f" [refused {1e3 * (t[ab[0]] - t[pre[0]]):.0f} ms into the pre-squeeze{after}]"
 
 
 def main() -> None:
@@ -75,7 +90,8 @@ def main() -> None:
                 after = m.get("recorded_after_fault", float("nan"))
                 print(f"{kind:<16} {side:<5} {when:<5}  {stop:6.3f} {m['fn_true_max']:7.1f} "
                       f"{m['palm_mm'] - base['palm_mm']:+8.2f} {m['slip_mm']:7.2f} {after:7.2f}  "
-                      f"{0 if held else 3:>4}  {_reason(res)[:110]}  ({time.perf_counter() - t0:.1f} s)", flush=True)
+                      f"{0 if held else 3:>4}  {_reason(res)[:110]}{_refusal(res) if kind in FROM_START else ''}  "
+                      f"({time.perf_counter() - t0:.1f} s)", flush=True)
 
 
 if __name__ == "__main__":

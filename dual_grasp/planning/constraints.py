@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from dual_grasp.errors import ReachabilityError
 from dual_grasp.model import grasp, kinematics
 from dual_grasp.model.friction import friction_model
 from dual_grasp.model.palms import palm_motion
@@ -427,8 +428,58 @@ def arms(scene: Scene) -> dict[str, kinematics.Arm]:
     return {side: kinematics.Arm.from_setup(scene.robot(side)) for side in SIDES}
 
 
-def joint_path(scene: Scene, path: Path, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+BRANCH_GAP = 0.35  # rad: track_ik's largest step; a sample this far from the table's branch is on another
+MIN_MANIPULABILITY = 0.02  # track_ik's default singularity threshold, for the samples between table points
+_TRACKED: dict[bytes, np.ndarray] = {}  # joint paths tracked in this process (re-plans)
+_TRACKED_MAX = 16
+
+
+def _tracked(arm: kinematics.Arm, palm_T: np.ndarray, home_q: np.ndarray, s: np.ndarray, side: str
+             ) -> np.ndarray:  # fmt: skip
+    """track_ik of ``palm_T`` (M, 4, 4) from the branch nearest ``home_q``, remembered per process.
+
+    A re-plan tabulates the running plan's path again for a new box; the joint path depends on the
+    palm poses and the robot only, so equal inputs (compared bytewise) give it back without IK.
+    """
+    key = b"".join(np.ascontiguousarray(a, float).tobytes() for a in (arm.base, arm.tool, home_q, palm_T, s))
+    key += side.encode()
+    if key not in _TRACKED:
+        if len(_TRACKED) >= _TRACKED_MAX:
+            _TRACKED.pop(next(iter(_TRACKED)))
+        q0 = arm.ik_nearest(palm_T[0], home_q)
+        _TRACKED[key] = kinematics.track_ik(arm, palm_T, q0, s, side)
+    return _TRACKED[key]
+
+
+def _branch_ik(arm: kinematics.Arm, palm_T: np.ndarray, ref: np.ndarray, s: np.ndarray, side: str) -> np.ndarray:
+    """(n, 6) the closed-form IK solution of each pose ``palm_T`` (n, 4, 4) nearest ``ref`` (n, 6), 2π-shifted.
+
+    Raises
+    ------
+    ReachabilityError
+        When no solution lies within BRANCH_GAP of ``ref`` (the branch was left) or a pose is
+        near-singular.
+    """
+    sols = np.stack([arm.ik(T) for T in palm_T])  # (n, 8, 6)
+    shifted = sols + 2 * np.pi * np.round((ref[:, None] - sols) / (2 * np.pi))
+    dist = np.sum((shifted - ref[:, None]) ** 2, axis=2)
+    best = np.argmin(np.where(np.isnan(dist), np.inf, dist), axis=1)
+    q = shifted[np.arange(s.size), best]
+    gap = np.max(np.abs(q - ref), axis=1)
+    bad = np.flatnonzero(~(gap <= BRANCH_GAP))
+    if bad.size:
+        raise ReachabilityError(side, float(s[bad[0]]), "the sampled pose is out of reach of the followed IK branch")
+    return q
+
+
+def joint_path(scene: Scene, path: Path, s: np.ndarray, branch: PathCoefficients | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Joint path and q'(s) of both robots (eq 30b-c with ṡ = 1).
+
+    Without ``branch`` the IK branch nearest each home posture is tracked along ``s`` (the
+    coefficient table, where reachability is established). With it, each s takes the closed-form
+    solution nearest that table's joint path interpolated there: the same branch, the same
+    solution, without tracking sample by sample (the plan's fine grid, ~4x faster).
 
     Returns
     -------
@@ -437,24 +488,34 @@ def joint_path(scene: Scene, path: Path, s: np.ndarray) -> tuple[np.ndarray, np.
     """
     unit = path.motion(s, np.ones_like(s), np.zeros_like(s))
     qs, dqs = [], []
-    for side, arm in arms(scene).items():
+    for j, (side, arm) in enumerate(arms(scene).items()):
         palm = palm_motion(scene, side, unit)
-        q0 = arm.ik_nearest(palm.T[0], scene.robot(side).home_q)
-        q = kinematics.track_ik(arm, palm.T, q0, s, side)
-        dq = np.stack([np.linalg.solve(arm.jacobian(qi), xi) for qi, xi in zip(q, palm.twist, strict=True)])
+        if branch is None:
+            q = _tracked(arm, palm.T, scene.robot(side).home_q, s, side)
+        else:
+            ref = np.column_stack([np.interp(s, branch.s, branch.q[:, 6 * j + i]) for i in range(6)])
+            q = _branch_ik(arm, palm.T, ref, s, side)
+        jac = np.stack([arm.jacobian(qi) for qi in q])
+        if branch is not None:
+            near = np.abs(np.linalg.det(jac)) < MIN_MANIPULABILITY
+            if near.any():
+                k = int(np.argmax(near))
+                raise ReachabilityError(side, float(s[k]), f"near singularity (manipulability "
+                                        f"{abs(np.linalg.det(jac[k])):.4f} < {MIN_MANIPULABILITY})")  # fmt: skip
         qs.append(q)
-        dqs.append(dq)
+        dqs.append(np.linalg.solve(jac, palm.twist[..., None])[..., 0])
     return np.hstack(qs), np.hstack(dqs)
 
 
-def path_coefficients(scene: Scene, path: Path, s: np.ndarray, blocks: Sequence[ChannelBlock] = ()
-                      ) -> PathCoefficients:  # fmt: skip
+def path_coefficients(scene: Scene, path: Path, s: np.ndarray, blocks: Sequence[ChannelBlock] = (),
+                      branch: PathCoefficients | None = None) -> PathCoefficients:  # fmt: skip
     """Evaluate the math core at the basis points (ṡ², s̈, 1, f_p) on the grid s (M,).
 
     ``blocks``: the boxes whose channels to tabulate side by side (none = the scene's own), see
-    :func:`force_coefficients`.
+    :func:`force_coefficients`; ``branch``: a table whose IK branch the joint path follows
+    (:func:`joint_path`).
     """
-    q, dq = joint_path(scene, path, s)
+    q, dq = joint_path(scene, path, s, branch)
     return PathCoefficients(s, *force_coefficients(scene, path, s, blocks), q=q, dq=dq)
 
 

@@ -239,8 +239,8 @@ def _check_start(prob: Problem, start: Start, tol: float) -> None:
     if not sq.fp_min <= fp0 <= sq.fp_max:
         raise PhysicsError(f"re-plan {where}: the squeeze there is outside the new scene's [{sq.fp_min:g}, "
                            f"{sq.fp_max:g}] N and f_p cannot jump; keep limits.fp_min/fp_max around it")
-    need = float(prob.constraints.friction.required_fp(path_coefficients(prob.scene, path, np.array([s0])),
-                                                      np.array([sd0]), np.array([sdd0]))[0])  # fmt: skip
+    here = path_coefficients(prob.scene, path, np.array([s0]), branch=prob.coeffs)
+    need = float(prob.constraints.friction.required_fp(here, np.array([sd0]), np.array([sdd0]))[0])
     if need > fp0 * (1 + tol):
         raise PhysicsError(f"re-plan {where}: with the new scene the friction there needs f_p ≥ {need:.2f} N, more "
                            "than the squeeze, which cannot jump; re-plan earlier or with a smaller change")
@@ -515,7 +515,7 @@ def sample_plan(prob: Problem, res: OcpResult, setup: OcpSetup, t_lb: float | No
     f_p, fpd, fpdd = x[:, 0, 1], x[:, 1, 1], x[:, 2, 1]
     motion = path.motion(s, sd, sdd, sddd)
     forces = grasp.contact_forces(scene, motion, f_p)
-    q, dq = joint_path(scene, path, s)
+    q, dq = joint_path(scene, path, s, prob.coeffs)  # on the table's IK branch
     qd = dq * sd[:, None]  # q̇ = q'(s)·ṡ (eq 30b-c)
     samples = PlanSamples(
         t=t, s=s, sd=sd, sdd=sdd, sddd=sddd, f_p=f_p, fpd=fpd, fpdd=fpdd,

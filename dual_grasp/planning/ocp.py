@@ -192,10 +192,18 @@ class ReducedOcp:
                 "hess_lag": lagrangian_hessian(pts, dv, self._places, cost, g.size1()),
                 "jac_g": constraint_jacobian(pts, dv, self._places, w, g, c)}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
-        # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
-        warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
-                "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_strategy": "monotone"}  # fmt: skip
-        self._refiner = ca.nlpsol("ocp_refine", "ipopt", nlp, {**base, **warm})
+        self._nlp, self._base = nlp, base
+        self._refiner: ca.Function | None = None
+
+    @property
+    def refiner(self) -> ca.Function:
+        """IPOPT for the refinement passes, built when first needed (a re-plan has none)."""
+        if self._refiner is None:
+            # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
+            warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
+                    "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_strategy": "monotone"}  # fmt: skip
+            self._refiner = ca.nlpsol("ocp_refine", "ipopt", self._nlp, {**self._base, **warm})
+        return self._refiner
 
     # --- joint-speed screening ------------------------------------------------------------
     def with_joints(self, joints: np.ndarray) -> ReducedOcp:
@@ -259,8 +267,8 @@ class ReducedOcp:
         lbg[-(n - 1) :], ubg[-(n - 1) :] = -np.inf, np.inf  # untie the durations
         duals = {"lam_x": start.raw["lam_x"], "lam_g": self._row_duals(start.raw)}
         duals["lam_g"][-(n - 1) :] = 0.0  # the untied rows no longer act
-        sol, wall = self._run(self._refiner, start.raw["x"], lbw, ubw, lbg, ubg, duals)
-        return self._result(sol, self._refiner.stats(), wall, "free switching times", progress)
+        sol, wall = self._run(self.refiner, start.raw["x"], lbw, ubw, lbg, ubg, duals)
+        return self._result(sol, self.refiner.stats(), wall, "free switching times", progress)
 
     def _row_duals(self, raw: dict[str, np.ndarray]) -> np.ndarray:
         """Constraint multipliers of a result laid out for this problem's rows (added rows get 0).

@@ -239,14 +239,17 @@ def _check_start(prob: Problem, start: Start, tol: float) -> None:
     if not sq.fp_min <= fp0 <= sq.fp_max:
         raise PhysicsError(f"re-plan {where}: the squeeze there is outside the new scene's [{sq.fp_min:g}, "
                            f"{sq.fp_max:g}] N and f_p cannot jump; keep limits.fp_min/fp_max around it")
-    here = path_coefficients(prob.scene, path, np.array([s0]), branch=prob.coeffs)
-    need = float(prob.constraints.friction.required_fp(here, np.array([sd0]), np.array([sdd0]))[0])
+    fr, table = prob.constraints.friction, prob.coeffs
+    here = path_coefficients(prob.scene, path, np.array([s0]), fr.blocks, table)
+    need = float(fr.required_fp(here, np.array([sd0]), np.array([sdd0]))[0])
     if need > fp0 * (1 + tol):
         raise PhysicsError(f"re-plan {where}: with the new scene the friction there needs f_p ≥ {need:.2f} N, more "
                            "than the squeeze, which cannot jump; re-plan earlier or with a smaller change")
     if prob.setup.mode == "constant":  # f_p cannot rise at all: even at rest the box must be held
-        theta = path.theta(np.linspace(s0, 1.0, 51))
-        rest = max(grasp.static_fp_min(prob.scene, prob.model, th) for th in theta)
+        # at rest (ṡ = s̈ = 0) this closed form equals grasp.static_fp_min (to 1e-10 N) without its root search
+        zero = np.zeros(table.s.size)
+        rest = float(np.max(np.r_[fr.required_fp(here, zero[:1], zero[:1]),
+                                  fr.required_fp(table, zero, zero)[table.s > s0]]))  # fmt: skip
         if rest > fp0 * (1 + tol):
             raise PhysicsError(f"re-plan {where}: holding the new scene's box at rest on the rest of the path needs "
                                f"f_p ≥ {rest:.2f} N, more than the constant squeeze; re-plan in variable f_p mode")

@@ -244,6 +244,17 @@ def main() -> None:
         if refused:
             print(f"  refused, e.g. ({refused[0]['path']} {refused[0]['mode']}, T = {refused[0]['at']:.2f} s, mass × "
                   f"{refused[0]['mass']:g}): {refused[0]['refused']}")
+    print("\ntargets (wall time; CPU time in brackets, the better guide on a shared machine):")
+    fresh_w, fresh_c = [r["total_s"] for r in ok], [r["cpu_s"] for r in ok]
+    done = [r for r in reps if "refused" not in r]
+    got = {"fresh median": (statistics.median(fresh_w), statistics.median(fresh_c)),
+           "fresh worst": (max(fresh_w), max(fresh_c))}  # fmt: skip
+    if done:
+        got["re-plan median"] = (statistics.median(r["total_s"] for r in done),
+                                 statistics.median(r["cpu_s"] for r in done))
+    for name, (wall, cpu) in got.items():
+        verdict = "met" if cpu <= TARGETS[name] else "missed"
+        print(f"  {name:<15} {wall:6.3f} s ({cpu:.3f} s CPU)  target <= {TARGETS[name]:g} s: {verdict}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump({"machine": machine(), "fresh": rows, "replans": reps}, fh, indent=1, default=str)

@@ -24,6 +24,15 @@ from dual_grasp.planning.points import CheckPoints
 from dual_grasp.planning.variables import DecisionVector
 
 IntervalCost = Callable[[Any, Any, Any, Any], Any]  # (h, x, u, constant f_p) → cost of each interval
+_KERNELS: dict[tuple, Any] = {}  # per-interval derivative kernels built in this process, by structure
+
+
+def _kernel(key: tuple, build: Callable[[], Any]) -> Any:
+    """``build()``, once per process for each ``key``: the interval kernels depend on the f_p mode,
+    the interior points, the point Jacobian's sparsity and the cost weights only, not on the path."""
+    if key not in _KERNELS:
+        _KERNELS[key] = build()
+    return _KERNELS[key]
 
 
 def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Function, w: ca.MX, g: ca.MX,
@@ -41,12 +50,17 @@ def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Func
     z_index, end_index = dv.z_index(), dv.end_index()
     point_jac, sp_p = points.derivatives(1)
     nnz_p = sp_p.nnz()
-    xs, us, hs, _, z, block_places = points.interval_places(mode)
-    j_in = ca.SX.sym("j_pts", nnz_p * (ni + 1))
-    parts = [-ca.jacobian(mode.step(xs, us, hs), z)]
-    parts += [ca.mtimes(ca.SX(sp_p, j_in[nnz_p * j : nnz_p * (j + 1)]), ca.jacobian(p, z))
-              for j, p in enumerate(block_places)]  # fmt: skip
-    block = ca.Function("jac_interval", [z, j_in], [ca.vertcat(*(e for b in parts for e in b.nonzeros()))])
+
+    def kernel() -> tuple[ca.Function, list[tuple[list[int], list[int]]]]:
+        xs, us, hs, _, z, block_places = points.interval_places(mode)
+        j_in = ca.SX.sym("j_pts", nnz_p * (ni + 1))
+        parts = [-ca.jacobian(mode.step(xs, us, hs), z)]
+        parts += [ca.mtimes(ca.SX(sp_p, j_in[nnz_p * j : nnz_p * (j + 1)]), ca.jacobian(p, z))
+                  for j, p in enumerate(block_places)]  # fmt: skip
+        out = ca.vertcat(*(e for b in parts for e in b.nonzeros()))
+        return ca.Function("jac_interval", [z, j_in], [out]), [b.sparsity().get_triplet() for b in parts]
+
+    block, part_triplets = _kernel(("jac", mode.name, ni, sp_p.serialize()), kernel)
 
     # (row, col) of each value of [+I of the gaps, blocks (interval-major), last node, ties]
     sel = np.full(points.keep.size, -1)
@@ -56,8 +70,8 @@ def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Func
     rr = [(nx * k[None] + np.arange(nx)[:, None]).ravel(order="F")]
     cc = [(dv.ix + nx * (k[None] + 1) + np.arange(nx)[:, None]).ravel(order="F")]
     blk_r, blk_c = [], []
-    for j, b in enumerate(parts):
-        r_b, c_b = (np.array(v) for v in b.sparsity().get_triplet())
+    for j, triplet in enumerate(part_triplets):
+        r_b, c_b = (np.array(v) for v in triplet)
         if j == 0:
             blk_r.append(nx * k[None] + r_b[:, None])
         else:  # place j − 1: the node (point k), then interior point k·ni + j − 2
@@ -103,27 +117,33 @@ def lagrangian_hessian(points: CheckPoints, dv: DecisionVector, places: ca.Funct
     n_gap = nx * n
     z_index, end_index = dv.z_index(), dv.end_index()
     point_hess, _ = points.derivatives(2)
-    xs, us, hs, fps, z, block_places = points.interval_places(mode)
-    sigma, lam_gap = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx)
-    h_in, g_in = ca.SX.sym("h_pts", 16 * (ni + 1)), ca.SX.sym("g_pts", 4 * (ni + 1))
 
-    def chain(z: ca.SX, places_z: list[ca.SX], h_pts: ca.SX, g_pts: ca.SX) -> ca.SX:
-        out = ca.SX(z.numel(), z.numel())
-        for j, pj in enumerate(places_z):
-            jac = ca.jacobian(pj, z)
-            out += ca.mtimes([jac.T, ca.reshape(h_pts[16 * j : 16 * j + 16], 4, 4), jac])
-            out += ca.hessian(ca.dot(g_pts[4 * j : 4 * j + 4], pj), z)[0]
-        return out
+    def kernels() -> tuple[ca.Function, ca.Function, tuple[list[int], list[int]], tuple[list[int], list[int]]]:
+        xs, us, hs, fps, z, block_places = points.interval_places(mode)
+        sigma, lam_gap = ca.SX.sym("sigma"), ca.SX.sym("lam_gap", nx)
+        h_in, g_in = ca.SX.sym("h_pts", 16 * (ni + 1)), ca.SX.sym("g_pts", 4 * (ni + 1))
 
-    own = sigma * cost(hs, xs, us, fps) - ca.dot(lam_gap, mode.step(xs, us, hs))
-    blk = ca.triu(ca.hessian(own, z)[0] + chain(z, block_places, h_in, g_in))
-    block = ca.Function("hess_interval", [z, sigma, lam_gap, h_in, g_in], [ca.vertcat(*blk.nonzeros())])
-    z_end, h_end, g_end = ca.vertcat(xs, fps), ca.SX.sym("h_end", 16), ca.SX.sym("g_end", 4)
-    end = ca.triu(chain(z_end, block_places[:1], h_end, g_end))
-    last = ca.Function("hess_node", [z_end, h_end, g_end], [ca.vertcat(*end.nonzeros())])
+        def chain(z: ca.SX, places_z: list[ca.SX], h_pts: ca.SX, g_pts: ca.SX) -> ca.SX:
+            out = ca.SX(z.numel(), z.numel())
+            for j, pj in enumerate(places_z):
+                jac = ca.jacobian(pj, z)
+                out += ca.mtimes([jac.T, ca.reshape(h_pts[16 * j : 16 * j + 16], 4, 4), jac])
+                out += ca.hessian(ca.dot(g_pts[4 * j : 4 * j + 4], pj), z)[0]
+            return out
 
-    r_k, c_k = blk.sparsity().get_triplet()
-    r_e, c_e = end.sparsity().get_triplet()
+        own = sigma * cost(hs, xs, us, fps) - ca.dot(lam_gap, mode.step(xs, us, hs))
+        blk = ca.triu(ca.hessian(own, z)[0] + chain(z, block_places, h_in, g_in))
+        block = ca.Function("hess_interval", [z, sigma, lam_gap, h_in, g_in], [ca.vertcat(*blk.nonzeros())])
+        z_end, h_end, g_end = ca.vertcat(xs, fps), ca.SX.sym("h_end", 16), ca.SX.sym("g_end", 4)
+        end = ca.triu(chain(z_end, block_places[:1], h_end, g_end))
+        last = ca.Function("hess_node", [z_end, h_end, g_end], [ca.vertcat(*end.nonzeros())])
+        return block, last, blk.sparsity().get_triplet(), end.sparsity().get_triplet()
+
+    # the cost's weights tell the kernels apart: its value at a fixed pseudo-random z (as bound._solver does)
+    probe = np.random.default_rng(1).uniform(0.5, 1.5, 1 + nx + mode.m + mode.n_const)
+    split = np.cumsum([1, nx, mode.m])
+    weights = float(cost(*(ca.DM(v) for v in np.split(probe, split))))
+    block, last, (r_k, c_k), (r_e, c_e) = _kernel(("hess", mode.name, ni, weights), kernels)
     rows_g = np.r_[z_index[r_k].ravel(order="F"), end_index[r_e]]
     cols_g = np.r_[z_index[c_k].ravel(order="F"), end_index[c_e]]
     # CasADi nonzeros are column-major: number the distinct (row, col) pairs in that order

@@ -193,17 +193,18 @@ class ReducedOcp:
                 "jac_g": constraint_jacobian(pts, dv, self._places, w, g, c)}  # fmt: skip
         self._solver = ca.nlpsol("ocp", "ipopt", nlp, {**base, "ipopt.mu_strategy": "adaptive"})
         self._nlp, self._base = nlp, base
-        self._refiner: ca.Function | None = None
+        self._refiners: dict[float, ca.Function] = {}
 
-    @property
-    def refiner(self) -> ca.Function:
-        """IPOPT for the refinement passes, built when first needed (a re-plan has none)."""
-        if self._refiner is None:
-            # Refinement starts at a KKT point of the uniform grid: keep it, with its multipliers.
-            warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3, "ipopt.warm_start_bound_push": 1e-9,
-                    "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_strategy": "monotone"}  # fmt: skip
-            self._refiner = ca.nlpsol("ocp_refine", "ipopt", self._nlp, {**self._base, **warm})
-        return self._refiner
+    def refiner(self, mu_init: float) -> ca.Function:
+        """IPOPT for a refinement pass starting at barrier parameter ``mu_init``, built when first needed
+        (a re-plan has none)."""
+        if mu_init not in self._refiners:
+            # Refinement starts at a KKT point of the previous stage: keep it, with its multipliers.
+            warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": mu_init,
+                    "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+                    "ipopt.mu_strategy": "monotone"}  # fmt: skip
+            self._refiners[mu_init] = ca.nlpsol("ocp_refine", "ipopt", self._nlp, {**self._base, **warm})
+        return self._refiners[mu_init]
 
     # --- joint-speed screening ------------------------------------------------------------
     def with_joints(self, joints: np.ndarray) -> ReducedOcp:
@@ -267,8 +268,11 @@ class ReducedOcp:
         lbg[-(n - 1) :], ubg[-(n - 1) :] = -np.inf, np.inf  # untie the durations
         duals = {"lam_x": start.raw["lam_x"], "lam_g": self._row_duals(start.raw)}
         duals["lam_g"][-(n - 1) :] = 0.0  # the untied rows no longer act
-        sol, wall = self._run(self.refiner, start.raw["x"], lbw, ubw, lbg, ubg, duals)
-        return self._result(sol, self.refiner.stats(), wall, "free switching times", progress)
+        # A later pass starts nearer its optimum (only the durations at the old band move): μ_init 1e-4 there
+        # saves 14 % of its iterations on the speed benchmark, in the first pass 1e-4 costs 20 % more (1e-3).
+        solver = self.refiner(1e-3 if start is uniform else 1e-4)
+        sol, wall = self._run(solver, start.raw["x"], lbw, ubw, lbg, ubg, duals)
+        return self._result(sol, solver.stats(), wall, "free switching times", progress)
 
     def _row_duals(self, raw: dict[str, np.ndarray]) -> np.ndarray:
         """Constraint multipliers of a result laid out for this problem's rows (added rows get 0).

@@ -183,10 +183,25 @@ def test_lost_inputs_while_moving_halt_blind_until_they_return(scene, gains, sho
     assert cmd.state == State.HOLDING and "squeeze kept" in cmd.reason
     qq, wl, stamps = lost(t + DT)
     cmd = c.step(t + DT, qq, wl, ZERO, DT, stamps=stamps)
-    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "lost at rest: zero velocity"
+    assert cmd.state == State.HOLDING and not np.any(cmd.qd), "lost at rest, box in the air: zero velocity"
+    assert cmd.reason.startswith("holding blind: ") and c.notes, "said once, in a note for the node's log"
+    cmd = c.step(t + 2 * DT, q, ZERO, ZERO, DT, stamps=(t + 2 * DT,) * 3)
+    assert cmd.state == State.HOLDING and cmd.diagnostics is not None, "inputs back: the squeeze regulated again"
+    assert cmd.reason.startswith("holding, the squeeze regulated again")
     c.load_plan(plan, t + 3 * DT)
     cmd = c.step(t + 3 * DT, _q0(plan, "left"), ZERO, ZERO, DT, stamps=(t + 3 * DT,) * 3)
     assert cmd.state == State.EXECUTING, "a new plan re-arms"
+
+
+def test_lost_inputs_in_the_presqueeze_refuse_the_start(scene, gains, plan):
+    c = _ctrl("left", scene, gains, plan)
+    q = _q0(plan, "left")
+    for k in range(600):
+        cmd = c.step(k * DT, q, ZERO, ZERO, DT)
+    assert cmd.state == State.PRESQUEEZE
+    t = 600 * DT
+    cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t - 0.025, t, t))
+    assert cmd.state == State.ABORTED and not np.any(cmd.qd), "the box on its support: the start is refused"
 
 
 def test_palm_away_from_plan_start_aborts(scene, gains, plan):

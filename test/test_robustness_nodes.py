@@ -315,9 +315,9 @@ def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_pla
         rig.close()
 
 
-def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tmp_path, good_plan):
+def test_row5_silence_watchdog_halts_a_joint_state_triggered_controller_and_holds(ros, tmp_path, good_plan):
     """trigger joint_states (the hardware cycle drives the steps): when the readings stop, no step comes
-    to notice it; the watchdog does, names the silent stream, and commands zero velocity."""
+    to notice it; the watchdog does, names the silent stream, halts and, at rest, commands zero velocity."""
     # stale_timeout 200 ms: the feeding loop below must stay inside it on a loaded machine too
     rig = ControllerRig([Parameter("trigger", value="joint_states"),
                          Parameter("gains_file", value=_gains_file(tmp_path, stale_timeout=0.2))])
@@ -338,10 +338,13 @@ def test_row5_silence_watchdog_aborts_a_joint_state_triggered_controller(ros, tm
             while time.monotonic() < end:
                 rig.executor.spin_once(timeout_sec=0.001)
         assert any(any(c) for c in commands), "the controller moved the arm while fed"
-        _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
+        # moving: the fail-safe halt, blind; then at rest with the box held, zero velocity until the readings return
+        _spin_until(rig.executor, lambda: rig.states[-1].reason.startswith("holding blind: "), 10.0)
+        assert any(m.reason.startswith("halt: ") for m in rig.states), "the halt came first"
         st = rig.states[-1]
-        silent = re.fullmatch(r"(joint state|left wrench|right wrench) silent for ([0-9.]+) ms \(limit 200 ms\)",
-                              st.reason)
+        assert st.state == State.HOLDING
+        silent = re.fullmatch(r"holding blind: (joint state|left wrench|right wrench) silent for ([0-9.]+) ms "
+                              r"\(limit 200 ms\); zero velocity until the inputs return", st.reason)
         assert silent, st.reason  # the stream that went quiet first is named (here the first one sent each cycle)
         assert float(silent[2]) > 200.0, "fires only past the limit (how soon: benchmarks/timing_bench.py)"
         assert list(st.commanded_qd) == [0.0] * 6

@@ -130,7 +130,12 @@ def write_params(opts: DemoOptions, bag: FsPath, start_delay: float) -> FsPath:
                                "fidelity": opts.fidelity, "seed": int(opts.seed), "fault": ",".join(opts.faults),
                                "mass_change": opts.mass_change.strip(),
                                "stream_at_rest": False,
-                               **({} if opts.processes else {"realtime_priority": 0, "spin_wait": 0.0})},
+                               # no polling before the deadlines: at SCHED_FIFO it takes from the normal-priority
+                               # work (recorder, kernel) that the kernel's fair server then runs in bursts of up to
+                               # 50 ms above every realtime thread (realtime_bench, quiet VM: 2 of 8 runs held,
+                               # worst lateness median 24.6 ms, against 0 of 8 and 36.1 ms polling 0.2 ms)
+                               "spin_wait": 0.0,
+                               **({} if opts.processes else {"realtime_priority": 0})},
         # the controllers step on the simulator's readings and stamps in both modes (no /clock needed). Their
         # silence watchdog is for separate processes: the lockstep simulator waits for them, and in one
         # process the demo pauses the simulator to close the recording

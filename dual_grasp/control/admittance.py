@@ -109,6 +109,9 @@ class Command:
     stop_partner: bool = False
 
 
+HOLD_BLIND = "holding blind: "  # the reason while HOLDING without usable inputs (lose_inputs)
+
+
 class AdmittanceController:
     """Admittance control of one palm (eqs 9, 31-34), steppable at any rate (500 Hz nominal).
 
@@ -149,7 +152,8 @@ class AdmittanceController:
         self._sign = {s: LastingCondition(SIGN_TIME) for s in SIDES}
         self._qd_last = np.zeros(6)
         self._brake: tuple[float, float] | None = None  # (start time, plan time then) of a blind halt
-        self._blind = False  # the halt in progress runs without usable inputs (lose_inputs)
+        self._blind = False  # the halt in progress, or HOLDING, runs without usable inputs (lose_inputs)
+        self._lost = ""  # why they were lost
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_stopped = False
@@ -253,13 +257,22 @@ class AdmittanceController:
         other controller's halt — only for as long as the inputs stay unusable: when they return, the halt
         closes the loop again on pose and squeeze and ends HOLDING. A stream that stalls for a moment then
         costs a stop, not the box; the blind feedforward alone lets the palms drift apart with the arms' lag
-        (3d1 at 0.9 rad/s: the squeeze fell from 31 N to 13 N in 0.25 s and the box dropped). Not moving:
-        ABORTED at once (zero velocity keeps the palms where they are).
+        (3d1 at 0.9 rad/s: the squeeze fell from 31 N to 13 N in 0.25 s and the box dropped). HOLDING (the box
+        in the air, at rest): zero velocity while the inputs are lost, the squeeze regulated again when they
+        return; a latched zero velocity lets the squeeze leak away under the arms' velocity servos (a 25 ms
+        silence 0.8 s into a hold, realtime 3d1: the box slid 119 mm out of the palms). Otherwise (the box on
+        its support, or being released): ABORTED at once.
         """
         sup = self.supervisor
         if sup.state in MOVING or sup.halting:
             self._blind = True
             sup.halt(t, reason)
+        elif sup.state == State.HOLDING:
+            self._blind = True
+            if not sup.reason.startswith(HOLD_BLIND):  # said once (a blind halt may have ended here)
+                self._lost = reason
+                sup.reason = f"{HOLD_BLIND}{reason}; zero velocity until the inputs return"
+                self.notes.append(f"{self.side}: {sup.reason}")
         elif sup.state != State.ABORTED:
             self.abort(reason)
 
@@ -308,6 +321,9 @@ class AdmittanceController:
         if fault:
             self.lose_inputs(t, fault)
             return self._zero(t)
+        if self._blind and sup.state == State.HOLDING and sup.reason.startswith(HOLD_BLIND):
+            sup.reason = f"holding, the squeeze regulated again: the inputs are back ({self._lost})"
+            self.notes.append(f"{self.side}: {sup.reason}")
         self._blind = False
         stop_partner = False
         if peers is not None:

@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from dual_grasp.planning.constraints import PathCoefficients, PathConstraints, SqueezeBounds, affine_channels
+from dual_grasp.planning.memo import remembered
 from dual_grasp.planning.ocp import OcpGuess, OcpSetup
 
 
@@ -54,6 +55,7 @@ class ConvexBound:
 
 
 _SOLVERS: dict[tuple[int, int, bytes], ca.Function] = {}  # bound solvers built in this process
+MEMORY = 8  # bound solvers remembered (a path and scene each)
 
 
 def _solver(nlp: dict[str, ca.SX]) -> ca.Function:
@@ -67,11 +69,9 @@ def _solver(nlp: dict[str, ca.SX]) -> ca.Function:
     probe = np.random.default_rng(1).uniform(0.5, 1.5, nx + n_p)
     f, g = ca.Function("bound_nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])(probe[:nx], probe[nx:])
     key = (nx, n_p, np.r_[float(f), np.asarray(g).ravel()].tobytes())
-    if key not in _SOLVERS:
-        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9,
-                "ipopt.max_iter": 500}  # fmt: skip
-        _SOLVERS[key] = ca.nlpsol("bound", "ipopt", nlp, opts)
-    return _SOLVERS[key]
+    opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9,
+            "ipopt.max_iter": 500}  # fmt: skip
+    return remembered(_SOLVERS, key, lambda: ca.nlpsol("bound", "ipopt", nlp, opts), MEMORY)
 
 
 def convex_bound(coeffs: PathCoefficients, constraints: PathConstraints) -> ConvexBound:

@@ -36,6 +36,7 @@ from dual_grasp.model.path import ObjectMotion, Path, rot_xyz
 from dual_grasp.model.plan import PlanSamples
 from dual_grasp.model.scene import Scene
 from dual_grasp.model.uncertainty import Member, held_motion, member_scene
+from dual_grasp.planning.memo import remembered
 
 SIDES = ("left", "right")
 # Force channels per sample: the contact forces projected on F_l and the contact torsions.
@@ -443,12 +444,8 @@ def _tracked(arm: kinematics.Arm, palm_T: np.ndarray, home_q: np.ndarray, s: np.
     """
     key = b"".join(np.ascontiguousarray(a, float).tobytes() for a in (arm.base, arm.tool, home_q, palm_T, s))
     key += side.encode()
-    if key not in _TRACKED:
-        if len(_TRACKED) >= _TRACKED_MAX:
-            _TRACKED.pop(next(iter(_TRACKED)))
-        q0 = arm.ik_nearest(palm_T[0], home_q)
-        _TRACKED[key] = kinematics.track_ik(arm, palm_T, q0, s, side)
-    return _TRACKED[key]
+    return remembered(_TRACKED, key, lambda: kinematics.track_ik(arm, palm_T, arm.ik_nearest(palm_T[0], home_q), s,
+                                                                side), _TRACKED_MAX)  # fmt: skip
 
 
 def _branch_ik(arm: kinematics.Arm, palm_T: np.ndarray, ref: np.ndarray, s: np.ndarray, side: str) -> np.ndarray:

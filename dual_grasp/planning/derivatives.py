@@ -20,19 +20,19 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from dual_grasp.planning.memo import remembered
 from dual_grasp.planning.points import CheckPoints
 from dual_grasp.planning.variables import DecisionVector
 
 IntervalCost = Callable[[Any, Any, Any, Any], Any]  # (h, x, u, constant f_p) → cost of each interval
 _KERNELS: dict[tuple, Any] = {}  # per-interval derivative kernels built in this process, by structure
+KERNEL_MEMORY = 16
 
 
 def _kernel(key: tuple, build: Callable[[], Any]) -> Any:
     """``build()``, once per process for each ``key``: the interval kernels depend on the f_p mode,
     the interior points, the point Jacobian's sparsity and the cost weights only, not on the path."""
-    if key not in _KERNELS:
-        _KERNELS[key] = build()
-    return _KERNELS[key]
+    return remembered(_KERNELS, key, build, KERNEL_MEMORY)
 
 
 def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Function, w: ca.MX, g: ca.MX,

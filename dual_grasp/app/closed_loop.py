@@ -196,7 +196,8 @@ def run_closed_loop(
     steps = int(math.ceil((t_start + t_end + hold_time) / dt))
     pending = list(offers)
     refused: list[tuple[str, str]] = []
-    executed = [(0.0, plan)]  # (s after s = 0, plan) of the plans the left controller executes, in order
+    accepted: dict[float, Plan] = {}  # the re-plans the left controller took, by their stamp (its clock)
+    running = (0.0, plan)  # (s after s = 0, plan) of the plan the left controller executes now
     t = np.empty(steps)
     s = np.zeros(steps)
     state = np.zeros((steps, 2), dtype=int)
@@ -265,7 +266,7 @@ def run_closed_loop(
                     if why:
                         refused.append((side, why))
                     elif side == "left":
-                        executed.append((offer.t_switch, offer.plan))
+                        accepted[t_start + offer.t_switch] = offer.plan
         if mass_change is not None and tk - t_start >= mass_change.t:
             sim.scale_box_mass(mass_change.factor)
             mass_change = None
@@ -316,11 +317,11 @@ def run_closed_loop(
         obj[k] = T_b[:3, 3]
         obj_rot[k] = T_b[:3, :3]
         R_0l = T_b[:3, :3] @ scene.R_bl
-        # the planned force of the plan executed now: the last one the left controller switched to by then
-        t0, run_plan = 0.0, plan
-        for ts, p in executed[1:]:
-            if t_start + ts in ctrl["left"].switched_at and readings.t - t_start >= ts:
-                t0, run_plan = ts, p
+        # the planned force of the plan executed now: the last one the left controller switched to
+        switched_left = ctrl["left"].switched_at
+        if switched_left and switched_left[-1] - t_start != running[0]:
+            running = (switched_left[-1] - t_start, accepted[switched_left[-1]])
+        t0, run_plan = running
         tau = min(max(readings.t - t_start - t0, 0.0), run_plan.t_e)
         i = min(int(round(tau / run_plan.dt)), len(run_plan.samples) - 1)
         f_n_plan[k] = np.abs(plan_fn[id(run_plan)][i])
@@ -345,9 +346,8 @@ def run_closed_loop(
                 palm[k, j] = (d * 1e3, math.degrees(ang))
         f_n[k] = ft_filter.update(fn_ft, dt)
     switched = tuple(tuple(ts - t_start for ts in ctrl[side].switched_at) for side in SIDES)
-    for ts, p in executed[1:]:
-        if t_start + ts in ctrl["left"].switched_at:
-            t_e = ts + p.t_e
+    if running[1] is not plan:
+        t_e = running[0] + running[1].t_e
     res = ClosedLoopResult(t=t, t_start=t_start, t_e=t_e, s=s, state=state, f_n=f_n, f_n_true=f_n_true,
                            f_n_plan=f_n_plan, f_p_est=f_p_est, slip=slip, palm_motion=palm, sliding_ratio=sliding,
                            coupled_ratio=coupled, object_pos=obj, object_rot=obj_rot, q=q_all, qd=qd_all,

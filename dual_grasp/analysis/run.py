@@ -455,7 +455,7 @@ def compute_metrics(data: RunData) -> RunMetrics:
         t, f, src = meas
         m = _motion_mask(t, t_e)
         g = (t >= window[0]) & (t <= window[1])
-        if np.count_nonzero(m) < 2:
+        if np.count_nonzero(m) < 2 or not np.any(g):  # no grasp to judge (e.g. stopped before s = 0)
             continue
         fm = f[m]
         f_mod = getattr(s, f"f_{side}")

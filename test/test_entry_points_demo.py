@@ -7,13 +7,17 @@ Short runs: the 3d1 motion planned with 12 intervals, 0.1 s of hold. Every wait 
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 import yaml
 from conftest import offscreen_gl_missing
+from mcap.reader import make_reader
 
 pytest.importorskip("rclpy")
 
@@ -120,3 +124,36 @@ def test_demo_kill_fault_kills_one_controller_and_the_run_still_ends(tmp_path):
     m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert m["verdict"]["held"] == (r.returncode == 0)
 
+
+
+def test_demo_across_processes_ends_when_the_simulator_hangs(tmp_path):
+    """A simulator that is alive but silent (SIGSTOP while the controllers run, as a hung process) ends the run
+    within SILENT_RUN s: one line naming it, exit 2, the recording finalised, every node stopped. Before, the
+    execution's deadline was computed from the realtime stamps (about 10^10 s) and the demo waited for ever."""
+    out = tmp_path / "hung"
+    exe = BIN / "dual-grasp"
+    demo = subprocess.Popen([str(exe), "demo", *FAST, "--realtime", "--processes", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        log, end = out / "logs" / "admittance_left.log", time.monotonic() + DEADLINE
+        while not (log.is_file() and "PRESQUEEZE" in log.read_text(encoding="utf-8")):
+            assert demo.poll() is None and time.monotonic() < end, "the controllers never started the pre-squeeze"
+            time.sleep(0.1)
+        sim = subprocess.run(["pgrep", "-P", str(demo.pid), "-f", "fake_hardware_node"], capture_output=True,
+                             text=True, check=True).stdout.split()
+        assert len(sim) == 1, sim
+        t_stop = time.monotonic()
+        os.kill(int(sim[0]), signal.SIGSTOP)
+        _, err = demo.communicate(timeout=DEADLINE)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+    assert demo.returncode == 2, err[-2000:]
+    line = [x for x in err.splitlines() if "no controller state for 10 s" in x]
+    assert len(line) == 1 and "the simulator or a controller hangs" in line[0], err[-2000:]
+    assert time.monotonic() - t_stop < DEADLINE
+    with open(out / "run.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics.message_count > 0
+    # no node left running (each has the run's params file on its command line)
+    assert subprocess.run(["pgrep", "-f", str(out / "params.yaml")], capture_output=True).returncode == 1

@@ -33,6 +33,9 @@ if TYPE_CHECKING:
     from dual_grasp.sim.simulator import MassChange
 
 
+SILENT_RUN = 10.0  # s of wall time without a controller state that end a run (the states come at 100 Hz)
+
+
 def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
                    res: DemoResult, stop: threading.Event,
                    replan: tuple[MassChange, PlanRequest] | None = None) -> object:
@@ -116,10 +119,17 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                     procs.kill(f"admittance_{side}")
                     print(f"fault kill:{side}@{t_kill:g}: admittance_{side} killed (SIGKILL) at t = "
                           f"{clock[0] - t_start:.3f} s", file=sys.stderr)
+                now = time.monotonic()
+                if clock[0] > seen[0]:
+                    seen[:] = [clock[0], now]
+                elif now - seen[1] > SILENT_RUN:  # alive but silent (a hung simulator): do not wait for ever
+                    raise DualGraspError(f"no controller state for {SILENT_RUN:g} s at t = {clock[0] - t_start:.3f} "
+                                         f"s (the simulator or a controller hangs: see {opts.out / 'logs'})")
                 # a re-plan that ends later than the running plan: the run (and its hold) ends after it
                 return clock[0] >= max([t_end] + [replan_end(f, opts.hold) for f, _ in asked if f.done()])
 
-            wait(progressed, "the execution", 60.0 + 20.0 * t_end)
+            seen = [clock[0], time.monotonic()]  # the newest controller state's stamp, and when it came
+            wait(progressed, "the execution", 60.0 + 20.0 * (t_end - t_zero))
         except DemoInterrupted:
             interrupted = True
         bar.done()

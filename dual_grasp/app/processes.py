@@ -58,10 +58,11 @@ class NodeProcesses:
         self.procs[name].kill()
 
     def stop(self, names: list[str], timeout: float = 20.0) -> None:
-        """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``)."""
+        """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``); a stopped node is continued to take it."""
         for n in names:
             if self.procs[n].poll() is None:
                 self.procs[n].send_signal(signal.SIGINT)
+                self.procs[n].send_signal(signal.SIGCONT)
         for n in names:
             try:
                 self.procs[n].wait(timeout)

@@ -48,6 +48,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
 
     from dual_grasp.control.supervisor import SWITCHED
     from dual_grasp.nodes._runner import sched_fifo
+    from dual_grasp.nodes.convert import seconds
     from dual_grasp.nodes.interfaces import PLAN_SERVICE
 
     priorities = {}
@@ -69,7 +70,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         switched: dict[str, list[float]] = {s: [] for s in SIDES}  # s, the stamps each controller switched at
 
         def on_state(m: AdmittanceState) -> None:
-            clock[0] = max(clock[0], m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+            clock[0] = max(clock[0], seconds(m.header.stamp))
             if m.reason.startswith(SWITCHED):
                 stamp = float(m.reason[len(SWITCHED):].split(" ", 1)[0])
                 if stamp not in switched[m.side]:

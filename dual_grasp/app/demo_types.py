@@ -84,24 +84,25 @@ class DemoResult:
 
 def accept_plan(resp: Any, res: DemoResult) -> tuple[Plan, float]:
     """The planner's PlanGrasp answer as a Plan, written to plan.json, and its execution start (s)."""
-    from dual_grasp.nodes.convert import msg_to_plan
+    from dual_grasp.nodes.convert import msg_to_plan, seconds
 
     if not resp.success:
         raise DualGraspError(f"planner: {resp.message}")
     plan = msg_to_plan(resp.plan)
     plan.write_json(res.plan_file)
     res.t_e = plan.t_e
-    return plan, resp.plan.header.stamp.sec + 1e-9 * resp.plan.header.stamp.nanosec
+    return plan, seconds(resp.plan.header.stamp)
 
 
 def replan_end(answer: Any, hold: float) -> float:
     """s, when a run whose re-plan was answered ``answer`` (a done PlanGrasp future) ends: the re-plan's stamp +
     its t_e + ``hold``; -inf when the planner refused it."""
+    from dual_grasp.nodes.convert import seconds
+
     resp = answer.result()
     if not resp.success:
         return -math.inf
-    stamp = resp.plan.header.stamp
-    return stamp.sec + 1e-9 * stamp.nanosec + resp.plan.t_e + hold
+    return seconds(resp.plan.header.stamp) + resp.plan.t_e + hold
 
 
 def replan_line(replan: tuple[MassChange, PlanRequest], asked: list, switched: dict[str, list[float]], t_start: float,

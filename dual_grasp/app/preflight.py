@@ -31,7 +31,7 @@ import numpy as np
 from dual_grasp import topics
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.scene import SIDES
-from dual_grasp.nodes.convert import joint_names
+from dual_grasp.nodes.convert import joint_names, seconds
 
 PASS, FAIL, INFO = "PASS", "FAIL", "INFO"
 EXIT_FAILED = 1  # a row failed (0: every row passed; 2: bad options)
@@ -356,7 +356,7 @@ def measure(opts: PreflightOptions, progress: Callable[[str], None] = print) -> 
         def on_state(side: str, msg: AdmittanceState) -> None:
             heard[side].seen.add("controller")
             if listening[0]:
-                heard[side].state.append((time.time(), msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec))
+                heard[side].state.append((time.time(), seconds(msg.header.stamp)))
 
         clients: dict[str, dict[str, object]] = {}
         for s in SIDES:

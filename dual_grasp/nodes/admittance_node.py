@@ -73,7 +73,7 @@ from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import freeze_heap, run_node
-from dual_grasp.nodes.convert import joint_names, msg_to_plan
+from dual_grasp.nodes.convert import joint_names, msg_to_plan, seconds
 from dual_grasp.nodes.interfaces import (
     LATCHED_QOS,
     PLAN_QOS,
@@ -114,10 +114,6 @@ PARAMS = (
     NodeParam("supervise", True, "watch both drivers' robot_program_running and speed_scaling and the other "
               "controller's state; a fault stops both arms keeping the squeeze"),
 )
-
-
-def _seconds(stamp) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 class AdmittanceNode(Node):
@@ -212,7 +208,7 @@ class AdmittanceNode(Node):
         except DualGraspError as exc:
             self.get_logger().error(f"plan rejected, previous plan kept: {exc}")
             return
-        self._pending = (plan, _seconds(msg.header.stamp))
+        self._pending = (plan, seconds(msg.header.stamp))
         if not self._step_on_joints:  # the node's clock is the controller's: judge the start now
             self._take_plan(self._now())
 
@@ -279,7 +275,7 @@ class AdmittanceNode(Node):
         self.get_logger().info("zero velocity commanded (node shutting down)")
 
     def _on_partner_state(self, msg: AdmittanceState) -> None:
-        self._partner = (State(msg.state), msg.reason, _seconds(msg.header.stamp))
+        self._partner = (State(msg.state), msg.reason, seconds(msg.header.stamp))
         self._unanswered.answered()
 
     def _on_partner_command(self, _data: bytes) -> None:

@@ -95,6 +95,11 @@ def _trajectory_point(positions: list[float], velocities: list[float], sec: int,
     return m
 
 
+def seconds(stamp: Time) -> float:
+    """A ``builtin_interfaces/Time`` (header stamp) in seconds."""
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
 def joint_names(side: str) -> list[str]:
     """UR joint names of one robot, prefixed ``<side>_`` (docs/design.md, "ROS interfaces")."""
     return [f"{side}_{name}" for name in UR10E_JOINT_NAMES]

@@ -87,7 +87,7 @@ from dual_grasp.model.path import ObjectMotion, motion_path, rot_xyz
 from dual_grasp.model.scene import SIDES, Scene, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import freeze_heap, run_node, sched_fifo
-from dual_grasp.nodes.convert import joint_names, msg_to_plan
+from dual_grasp.nodes.convert import joint_names, msg_to_plan, seconds
 from dual_grasp.nodes.interfaces import LATCHED_QOS, PLAN_QOS
 from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
@@ -255,7 +255,7 @@ class FakeHardwareNode(Node):
             self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)
             self.get_logger().info(f"moved the arms to the plan's start (up to {off * 1e3:.1f} mrad away)")
         freeze_heap()  # the scene and the plan live as long as the run: out of the collector's full passes
-        self.t_release = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.t_release = seconds(msg.header.stamp)
         self.get_logger().info(f"plan {plan.motion!r}: the support lets go from t = {self.t_release:.3f} s once "
                                "both palms squeeze the box")
         if self.mode == "lockstep":

@@ -89,6 +89,20 @@ def test_unreachable_pose(arm: Arm) -> None:
         arm.ik_nearest(T, np.zeros(6), s=0.25)
 
 
+def test_many_poses_at_once_equal_one_at_a_time(arm: Arm) -> None:
+    """``ik`` of (n, 4, 4) poses, reachable and not, gives each pose's (8, 6) branches as for that pose alone."""
+    qs = np.random.default_rng(7).uniform(-math.pi, math.pi, (40, 6))  # own draws: RNG's sequence stays the others'
+    T = np.stack([arm.fk(q) for q in qs])
+    T[::7, :3, 3] += [3.0, 0.0, 0.5]  # out of reach: all NaN
+    many = arm.ik(T)
+    assert many.shape == (40, 8, 6)
+    for Ti, sols in zip(T, many, strict=True):
+        one = arm.ik(Ti)
+        np.testing.assert_array_equal(np.isnan(sols), np.isnan(one))
+        np.testing.assert_allclose(sols, one, atol=1e-12)
+    assert np.isnan(many[::7]).all() and not np.isnan(many[1]).all()
+
+
 def test_against_ur_analytic_ik() -> None:
     """Independent closed-form UR IK (ur-analytic-ik): same DH base/flange convention (FK agrees)."""
     uik = pytest.importorskip("ur_analytic_ik")

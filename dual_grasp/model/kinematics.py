@@ -49,7 +49,6 @@ UR10E_LINK_INERTIA = ((0.0315, 0.0315, 0.0219), (0.0364, 0.4218, 0.4218), (0.010
 
 _D1, _D4, _D5, _D6 = UR10E_DH["d"][0], UR10E_DH["d"][3], UR10E_DH["d"][4], UR10E_DH["d"][5]
 _A2, _A3 = UR10E_DH["a"][1], UR10E_DH["a"][2]
-_NAN6 = (math.nan,) * 6
 _TWO_PI = 2 * math.pi
 
 
@@ -59,52 +58,50 @@ def dh_transform(d: float, a: float, alpha: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0, a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
 
 
-def _wrap(x: float) -> float:
-    """Angle in (−π, π]."""
-    y = math.fmod(x + math.pi, _TWO_PI)
-    if y <= 0.0:
-        y += _TWO_PI
-    return y - math.pi
+def _wrap(x: np.ndarray) -> np.ndarray:
+    """Angles in (−π, π]."""
+    y = np.fmod(x + math.pi, _TWO_PI)
+    return np.where(y <= 0.0, y + _TWO_PI, y) - math.pi
 
 
-def _acos_clip(c: float) -> float:
+def _acos_clip(c: np.ndarray) -> np.ndarray:
     """acos tolerant of rounding just beyond ±1; NaN when genuinely outside."""
-    if c > 1.0:
-        return 0.0 if c < 1.0 + 1e-10 else math.nan
-    if c < -1.0:
-        return math.pi if c > -1.0 - 1e-10 else math.nan
-    return math.acos(c)
+    inside = np.abs(c) <= 1.0 + 1e-10
+    return np.where(inside, np.arccos(np.clip(c, -1.0, 1.0)), np.nan)
 
 
 def ik_dh(T06: np.ndarray) -> np.ndarray:
-    """All 8 closed-form IK branches of the flange pose T06 in DH frame 0 (eq 29c; order: module doc).
+    """All 8 closed-form IK branches of the flange poses T06 in DH frame 0 (eq 29c; order: module doc).
 
     Parameters
     ----------
-    T06 : (4, 4) flange (DH frame 6) pose in DH frame 0.
+    T06 : (..., 4, 4) flange (DH frame 6) poses in DH frame 0.
 
     Returns
     -------
-    (8, 6) joint angles in (−π, π]; NaN rows where a branch does not exist. A wrist singularity
-    (sin q5 = 0) sets q6 = 0 and lets q4 absorb the rest.
+    (..., 8, 6) joint angles in (−π, π]; NaN rows where a branch does not exist. A wrist singularity
+    (sin q5 = 0) sets q6 = 0 and lets q4 absorb the rest. Computed for all poses at once (a joint
+    path of a thousand samples: one pass of array arithmetic, not a thousand Python calls).
     """
-    (nx, ox, ax, px), (ny, oy, ay, py), (nz, oz, az, pz) = T06[0].tolist(), T06[1].tolist(), T06[2].tolist()
+    T = np.asarray(T06, dtype=float)
+    (nx, ox, ax, px), (ny, oy, ay, py), (nz, oz, az, pz) = (np.moveaxis(T[..., i, :], -1, 0) for i in range(3))
     p5x, p5y, p5z = px - _D6 * ax, py - _D6 * ay, pz - _D6 * az
-    rho = math.hypot(p5x, p5y)
-    out: list[tuple[float, ...]] = []
-    if rho < abs(_D4):  # wrist centre inside the shoulder-offset cylinder: no shoulder angle
-        return np.full((8, 6), math.nan)
-    psi = math.atan2(p5y, p5x)
-    phi = math.asin(_D4 / rho)
+    rho = np.hypot(p5x, p5y)
+    reach = rho >= abs(_D4)  # else the wrist centre is inside the shoulder-offset cylinder: no shoulder angle
+    psi = np.arctan2(p5y, p5x)
+    phi = np.arcsin(np.where(reach, _D4 / np.where(reach, rho, 1.0), np.nan))
     a2a3_2, a2sq_a3sq = 2.0 * _A2 * _A3, _A2 * _A2 + _A3 * _A3
+    out = []
     for q1 in (psi + phi, psi + math.pi - phi):
-        s1, c1 = math.sin(q1), math.cos(q1)
+        s1, c1 = np.sin(q1), np.cos(q1)
         acos5 = _acos_clip(s1 * ax - c1 * ay)  # z1·z6 = cos q5
         zx, zy = s1 * nx - c1 * ny, s1 * ox - c1 * oy  # z1·x6 = s5·c6, z1·y6 = −s5·s6
         for q5 in (acos5, -acos5):
-            s5, c5 = math.sin(q5), math.cos(q5)
-            q6 = math.atan2(-zy / s5, zx / s5) if abs(s5) > 1e-12 else 0.0
-            s6, c6 = math.sin(q6), math.cos(q6)
+            s5, c5 = np.sin(q5), np.cos(q5)
+            regular = np.abs(s5) > 1e-12
+            safe = np.where(regular, s5, 1.0)
+            q6 = np.where(regular, np.arctan2(-zy / safe, zx / safe), 0.0)
+            s6, c6 = np.sin(q6), np.cos(q6)
             # frame-4 origin p4 = p5 + d5·y5 with y5 = s6·x6 + c6·y6; x4 = c5c6·x6 − c5s6·y6 − s5·z6
             p4x = p5x + _D5 * (s6 * nx + c6 * ox)
             p4y = p5y + _D5 * (s6 * ny + c6 * oy)
@@ -112,17 +109,16 @@ def ik_dh(T06: np.ndarray) -> np.ndarray:
             x4x = c5 * (c6 * nx - s6 * ox) - s5 * ax
             x4y = c5 * (c6 * ny - s6 * oy) - s5 * ay
             x4z = c5 * (c6 * nz - s6 * oz) - s5 * az
-            q234 = math.atan2(x4z, c1 * x4x + s1 * x4y)
+            q234 = np.arctan2(x4z, c1 * x4x + s1 * x4y)
             X, Y = c1 * p4x + s1 * p4y, p4z - _D1
             acos3 = _acos_clip((X * X + Y * Y - a2sq_a3sq) / a2a3_2)
-            if math.isnan(acos3):
-                out += [_NAN6, _NAN6]
-                continue
-            atan_xy = math.atan2(Y, X)
+            atan_xy = np.arctan2(Y, X)
             for q3 in (acos3, -acos3):
-                q2 = atan_xy - math.atan2(_A3 * math.sin(q3), _A2 + _A3 * math.cos(q3))
-                out.append((_wrap(q1), _wrap(q2), q3, _wrap(q234 - q2 - q3), q5, _wrap(q6)))
-    return np.array(out)
+                q2 = atan_xy - np.arctan2(_A3 * np.sin(q3), _A2 + _A3 * np.cos(q3))
+                row = np.stack([_wrap(q1), _wrap(q2), q3, _wrap(q234 - q2 - q3), q5, _wrap(q6)], axis=-1)
+                # a branch exists only where every angle does (no elbow solution: the whole row NaN)
+                out.append(np.where(np.isnan(row).any(axis=-1, keepdims=True), np.nan, row))
+    return np.stack(out, axis=-2)
 
 
 def _build_model(base: np.ndarray, tool: np.ndarray) -> tuple[pin.Model, int, int]:
@@ -196,11 +192,11 @@ class Arm:
 
     # ----------------------------------------------------------------- inverse
     def ik(self, T: ArrayLike) -> np.ndarray:
-        """All 8 closed-form branches for palm pose T (4, 4) in F_0 (eq 29c's inverse position analysis).
+        """All 8 closed-form branches for palm poses T (..., 4, 4) in F_0 (eq 29c's inverse position analysis).
 
         Returns
         -------
-        (8, 6) rad, branch order and NaN convention of ``ik_dh``.
+        (..., 8, 6) rad, branch order and NaN convention of ``ik_dh``.
         """
         return ik_dh(self._base_inv @ np.asarray(T, dtype=float) @ self._tool_inv)
 
@@ -273,10 +269,11 @@ def track_ik(arm: Arm, T: ArrayLike, q_start: ArrayLike, s: ArrayLike, robot_nam
     out = np.empty((Ts.shape[0], 6))
     prev = np.asarray(q_start, dtype=float)
     branch = -1
+    every = arm.ik(Ts)  # (n, 8, 6)
     for k in range(Ts.shape[0]):
         p = Ts[k, :3, 3]
         where = f"pose x={p[0]:.3f}, y={p[1]:.3f}, z={p[2]:.3f}"
-        sols = arm.ik(Ts[k])
+        sols = every[k]
         found = _nearest(sols, prev)
         if found is None:
             raise ReachabilityError(name, float(ss[k]), f"{where} out of reach")

@@ -193,15 +193,33 @@ def test_lost_inputs_while_moving_halt_blind_until_they_return(scene, gains, sho
     assert cmd.state == State.EXECUTING, "a new plan re-arms"
 
 
-def test_lost_inputs_in_the_presqueeze_refuse_the_start(scene, gains, plan):
+def test_lost_inputs_in_the_presqueeze_pause_it_and_refuse_the_start_beyond_halt_time(scene, gains, plan):
+    """The box on its support: inputs lost in the pre-squeeze give zero velocity (PRESQUEEZE, ``pre-squeeze
+    paused: ...``, said once), the ramp goes on when they return within halt_time; lost for longer, ABORTED."""
     c = _ctrl("left", scene, gains, plan)
     q = _q0(plan, "left")
     for k in range(600):
         cmd = c.step(k * DT, q, ZERO, ZERO, DT)
-    assert cmd.state == State.PRESQUEEZE
+    assert cmd.state == State.PRESQUEEZE and np.any(cmd.qd)
     t = 600 * DT
-    cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t - 0.025, t, t))
+    for k in range(10):  # 20 ms of a stale joint state
+        cmd = c.step(t + k * DT, q, ZERO, ZERO, DT, stamps=(t - 0.025, t + k * DT, t + k * DT))
+        assert cmd.state == State.PRESQUEEZE and not np.any(cmd.qd), "paused: zero velocity"
+    assert cmd.reason.startswith("pre-squeeze paused: joint state is 25.0 ms old") and len(c.notes) == 1
+    t += 10 * DT
+    cmd = c.step(t, q, ZERO, ZERO, DT, stamps=(t,) * 3)
+    assert cmd.state == State.PRESQUEEZE and np.any(cmd.qd) and cmd.diagnostics is not None, "the ramp goes on"
+    assert cmd.reason.startswith("pre-squeeze resumed: the inputs are back (joint state is 25.0 ms old")
+    assert len(c.notes) == 2
+    lost = t + DT
+    for k in range(int(round(gains.halt_time / DT))):  # up to halt_time: paused
+        now = lost + k * DT
+        cmd = c.step(now, q, ZERO, ZERO, DT, stamps=(lost - 0.025, now, now))
+        assert cmd.state == State.PRESQUEEZE, k
+    now = lost + gains.halt_time + DT
+    cmd = c.step(now, q, ZERO, ZERO, DT, stamps=(lost - 0.025, now, now))
     assert cmd.state == State.ABORTED and not np.any(cmd.qd), "the box on its support: the start is refused"
+    assert f"for more than {gains.halt_time:g} s in the pre-squeeze" in cmd.reason
 
 
 def test_palm_away_from_plan_start_aborts(scene, gains, plan):

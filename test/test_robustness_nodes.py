@@ -309,7 +309,10 @@ def test_row5_dead_sensor_stream_through_the_node_aborts(ros, tmp_path, good_pla
         rig.publish_plan(plan_to_msg(good_plan, _stamp(now + PRESQUEEZE + 0.05)))  # pre-squeeze is due at once
         _spin_until(rig.executor, lambda: rig.states[-1].state == State.ABORTED, 10.0)
         st = rig.states[-1]
-        assert st.reason.startswith("joint state is ") and st.reason.endswith(" ms old (limit 20 ms)"), st.reason
+        assert st.reason.startswith("joint state is ") and st.reason.endswith(
+            " ms old (limit 20 ms), for more than 0.3 s in the pre-squeeze"), st.reason  # paused for halt_time first
+        assert any(m.state == State.PRESQUEEZE and m.reason.startswith("pre-squeeze paused: joint state is ")
+                   for m in rig.states)
         assert list(st.commanded_qd) == [0.0] * 6
     finally:
         rig.close()

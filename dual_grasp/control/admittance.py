@@ -24,6 +24,7 @@ A fault while the plan moves the arm does not freeze it: the last command ramps 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -110,6 +111,7 @@ class Command:
 
 
 HOLD_BLIND = "holding blind: "  # the reason while HOLDING without usable inputs (lose_inputs)
+PAUSED = "pre-squeeze paused: "  # the reason while PRESQUEEZE without usable inputs (lose_inputs)
 
 
 class AdmittanceController:
@@ -154,6 +156,7 @@ class AdmittanceController:
         self._brake: tuple[float, float] | None = None  # (start time, plan time then) of a blind halt
         self._blind = False  # the halt in progress, or HOLDING, runs without usable inputs (lose_inputs)
         self._lost = ""  # why they were lost
+        self._t_lost = math.inf  # s, since when (a pre-squeeze pauses for at most halt_time)
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_stopped = False
@@ -261,7 +264,9 @@ class AdmittanceController:
         in the air, at rest): zero velocity while the inputs are lost, the squeeze regulated again when they
         return; a latched zero velocity lets the squeeze leak away under the arms' velocity servos (a 25 ms
         silence 0.8 s into a hold, realtime 3d1: the box slid 119 mm out of the palms). Otherwise (the box on
-        its support, or being released): ABORTED at once.
+        its support) the pre-squeeze pauses: zero velocity while the inputs are lost, the ramp taken up again on
+        its clock when they return within ``halt_time`` (a host stall of 20-30 ms refused most realtime starts,
+        README), ABORTED beyond that (s = 0 coming meanwhile: the halt above); being released: ABORTED at once.
         """
         sup = self.supervisor
         if sup.state in MOVING or sup.halting:
@@ -273,6 +278,13 @@ class AdmittanceController:
                 self._lost = reason
                 sup.reason = f"{HOLD_BLIND}{reason}; zero velocity until the inputs return"
                 self.notes.append(f"{self.side}: {sup.reason}")
+        elif sup.state == State.PRESQUEEZE and (not self._blind or t - self._t_lost <= self.gains.halt_time):
+            if not self._blind:  # said once
+                self._blind, self._lost, self._t_lost = True, reason, t
+                sup.reason = f"{PAUSED}{reason}; zero velocity until the inputs return"
+                self.notes.append(f"{self.side}: {sup.reason}")
+        elif sup.state == State.PRESQUEEZE:
+            self.abort(f"{self._lost}, for more than {self.gains.halt_time:g} s in the pre-squeeze")
         elif sup.state != State.ABORTED:
             self.abort(reason)
 
@@ -323,6 +335,9 @@ class AdmittanceController:
             return self._zero(t)
         if self._blind and sup.state == State.HOLDING and sup.reason.startswith(HOLD_BLIND):
             sup.reason = f"holding, the squeeze regulated again: the inputs are back ({self._lost})"
+            self.notes.append(f"{self.side}: {sup.reason}")
+        elif self._blind and sup.state == State.PRESQUEEZE and sup.reason.startswith(PAUSED):
+            sup.reason = f"pre-squeeze resumed: the inputs are back ({self._lost})"
             self.notes.append(f"{self.side}: {sup.reason}")
         self._blind = False
         stop_partner = False

@@ -127,18 +127,19 @@ def test_demo_kill_fault_kills_one_controller_and_the_run_still_ends(tmp_path):
 
 
 def test_demo_across_processes_ends_when_the_simulator_hangs(tmp_path):
-    """A simulator that is alive but silent (SIGSTOP while the controllers run, as a hung process) ends the run
-    within SILENT_RUN s: one line naming it, exit 2, the recording finalised, every node stopped. Before, the
+    """A simulator that is alive but silent (SIGSTOP once it has the plan, as a hung process) ends the run within
+    SILENT_RUN s: one line naming it, exit 2, the recording finalised, every node stopped. Before, the
     execution's deadline was computed from the realtime stamps (about 10^10 s) and the demo waited for ever."""
     out = tmp_path / "hung"
     exe = BIN / "dual-grasp"
     demo = subprocess.Popen([str(exe), "demo", *FAST, "--realtime", "--processes", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     try:
-        log, end = out / "logs" / "admittance_left.log", time.monotonic() + DEADLINE
-        while not (log.is_file() and "PRESQUEEZE" in log.read_text(encoding="utf-8")):
-            assert demo.poll() is None and time.monotonic() < end, "the controllers never started the pre-squeeze"
-            time.sleep(0.1)
+        # the simulator has the plan (whatever the controllers then do on this host, its silence is what counts)
+        log, end = out / "logs" / "fake_hardware_node.log", time.monotonic() + DEADLINE
+        while not (log.is_file() and "the support lets go" in log.read_text(encoding="utf-8")):
+            assert demo.poll() is None and time.monotonic() < end, "the simulator never got the plan"
+            time.sleep(0.05)
         sim = subprocess.run(["pgrep", "-P", str(demo.pid), "-f", "fake_hardware_node"], capture_output=True,
                              text=True, check=True).stdout.split()
         assert len(sim) == 1, sim

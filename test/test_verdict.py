@@ -127,3 +127,18 @@ def test_longest_run() -> None:
     hit = np.array([0, 1, 1, 0, 1, 1, 1, 0, 0, 1], bool)
     assert longest_run(t, hit) == (pytest.approx(0.3), pytest.approx(0.4))
     assert longest_run(t, np.zeros(10, bool)) == (0.0, None)
+
+
+def test_a_gap_in_the_recorded_box_pose_is_not_palm_to_box_motion(plan) -> None:
+    """A realtime recorder can drop the box pose for a few hundred ms while the box moves. The box is not
+    interpolated across such a gap (the chord lags the palms, measured on their own joint states): palm-to-box
+    motion is judged where the box pose is known, and the run stays held."""
+    data = run_of(plan)
+    t, T = data.object_pose
+    kept = (t < 1.0) | (t > 1.3)
+    data.object_pose = (t[kept], T[kept])
+    whole = compute_metrics(run_of(plan))
+    m = compute_metrics(data)
+    for side in SIDES:
+        assert m.palms[side].slip_mm == pytest.approx(whole.palms[side].slip_mm, abs=1e-6), side
+    assert judge(m).held

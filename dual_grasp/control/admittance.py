@@ -278,13 +278,13 @@ class AdmittanceController:
                 self._lost = reason
                 sup.reason = f"{HOLD_BLIND}{reason}; zero velocity until the inputs return"
                 self.notes.append(f"{self.side}: {sup.reason}")
-        elif sup.state == State.PRESQUEEZE and (not self._blind or t - self._t_lost <= self.gains.halt_time):
+        elif sup.state == State.PRESQUEEZE:
             if not self._blind:  # said once
                 self._blind, self._lost, self._t_lost = True, reason, t
                 sup.reason = f"{PAUSED}{reason}; zero velocity until the inputs return"
                 self.notes.append(f"{self.side}: {sup.reason}")
-        elif sup.state == State.PRESQUEEZE:
-            self.abort(f"{self._lost}, for more than {self.gains.halt_time:g} s in the pre-squeeze")
+            elif t - self._t_lost > self.gains.halt_time:
+                self.abort(f"{self._lost}, for more than {self.gains.halt_time:g} s in the pre-squeeze")
         elif sup.state != State.ABORTED:
             self.abort(reason)
 

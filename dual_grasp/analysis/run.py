@@ -415,13 +415,14 @@ def _palm_slip(data: RunData, side: str) -> tuple[float | None, float | None]:
     """Max palm-to-object translation (mm) and rotation (deg) since t = 0, from FK and the object pose."""
     if data.object_pose is None or side not in data.joints:
         return None, None
-    tp, Tp = palm_poses(data, side)
     to = data.object_pose[0]
-    j = np.clip(np.searchsorted(to, tp), 1, max(len(to) - 1, 1))
+    if len(to) < 2:
+        return None, None
+    tp, Tp = palm_poses(data, side)
+    j = np.clip(np.searchsorted(to, tp), 1, len(to) - 1)
     # the box pose only between recorded samples close together: across a gap of the recording (a realtime
     # recorder dropped 200-500 ms) the interpolated chord lags the palms and reads as 7-11 mm of motion
-    known = (tp >= to[0]) & (tp <= to[-1]) & (to[j] - to[j - 1] <= POSE_GAP) if len(to) > 1 else np.zeros(len(tp), bool)
-    keep = (tp >= 0.0) & known
+    keep = (tp >= 0.0) & (tp >= to[0]) & (tp <= to[-1]) & (to[j] - to[j - 1] <= POSE_GAP)
     if np.count_nonzero(keep) < 2:
         return None, None
     tp, Tp = tp[keep], Tp[keep]

@@ -20,7 +20,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.plan import SAMPLE_FIELDS, Plan, PlanParams, PlanSamples, RobotFrames, SolverStats
-from dual_grasp.nodes.convert import msg_to_plan, plan_to_msg
+from dual_grasp.nodes.convert import msg_to_plan, plan_from_cdr, plan_to_msg, seconds
 
 STAMP = Time(sec=1_700_000_000, nanosec=250_000_000)
 
@@ -89,6 +89,33 @@ def test_round_trip_through_cdr_serialization():
     msg = deserialize_message(wire, GraspPlan)
     assert msg.header.stamp == STAMP and msg.header.frame_id == "world"
     _assert_same(plan, msg_to_plan(msg))
+
+
+@pytest.mark.parametrize("n", [2, 3, 51])  # the points' alignment alternates: odd and even counts
+def test_raw_bytes_decode_to_the_same_plan(n):
+    """What the controllers and the simulator subscribe to (``raw=True``): the serialized bytes, decoded without
+    rclpy's message objects, give the plan ``msg_to_plan`` gives, and the header stamp."""
+    plan = fake_plan(n=n)
+    msg = plan_to_msg(plan, STAMP)
+    wire = serialize_message(msg)
+    back, stamp = plan_from_cdr(wire)
+    _assert_same(msg_to_plan(deserialize_message(wire, GraspPlan)), back)
+    _assert_same(plan, back)
+    assert stamp == seconds(STAMP)
+    # the points' general layout (accelerations sent too) takes the sequential reader: the same plan
+    for traj in (msg.left_trajectory, msg.right_trajectory):
+        for p in traj.points:
+            p.accelerations = [0.5] * 6
+    _assert_same(plan, plan_from_cdr(serialize_message(msg))[0])
+
+
+@pytest.mark.parametrize("cut", [10, 300, 0.5, 0.9])  # in the header, the strings, the samples, the contact forces
+def test_truncated_bytes_are_one_error(cut):
+    wire = serialize_message(plan_to_msg(fake_plan(n=40), STAMP))
+    end = int(len(wire) * cut) if isinstance(cut, float) else cut
+    with pytest.raises(ConfigError) as info:
+        plan_from_cdr(wire[:end])
+    assert info.value.field == "GraspPlan" and "\n" not in str(info.value)
 
 
 def test_message_layout_for_ros_consumers():
@@ -162,10 +189,12 @@ def _no_quaternion(msg: GraspPlan) -> None:
         (_set("extras_json", "{"), "extras_json"),
     ],
 )
-def test_malformed_message_names_the_field(corrupt, field):
+@pytest.mark.parametrize("decode", [msg_to_plan, lambda m: plan_from_cdr(serialize_message(m))],
+                         ids=["message", "raw bytes"])
+def test_malformed_message_names_the_field(corrupt, field, decode):
     msg = plan_to_msg(fake_plan(n=30), STAMP)
     corrupt(msg)
     with pytest.raises(ConfigError) as info:
-        msg_to_plan(msg)
+        decode(msg)
     assert info.value.field == field, str(info.value)
     assert "\n" not in str(info.value)

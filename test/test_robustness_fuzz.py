@@ -204,7 +204,15 @@ def test_msg_to_plan_mutated_message(plan_msg, draw):
                 traj.points[0].positions = draw.draw(st.lists(floats, max_size=8))
         else:
             msg.left_trajectory.joint_names = draw.draw(st.lists(st.text(max_size=5), max_size=7))
-    _only_our_errors(msg_to_plan, msg)
+    plan = _only_our_errors(msg_to_plan, msg)
+    from rclpy.serialization import serialize_message
+
+    from dual_grasp.nodes.convert import plan_from_cdr
+
+    raw = _only_our_errors(plan_from_cdr, serialize_message(msg))  # the controllers' path: the same verdict
+    assert (plan is None) == (raw is None)
+    if plan is not None:
+        assert plan.to_dict() == raw[0].to_dict()
 
 
 def test_fuzzing_findings_stay_fixed(plan_dict):

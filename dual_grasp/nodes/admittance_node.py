@@ -73,7 +73,7 @@ from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import freeze_heap, run_node
-from dual_grasp.nodes.convert import joint_names, msg_to_plan, seconds
+from dual_grasp.nodes.convert import joint_names, plan_from_cdr, seconds
 from dual_grasp.nodes.interfaces import (
     LATCHED_QOS,
     PLAN_QOS,
@@ -184,7 +184,7 @@ class AdmittanceNode(Node):
                                      raw=True)
             self.create_subscription(JointState, joint_states_topic(self.other), self._on_partner_joints,
                                      qos_profile_sensor_data, raw=True)
-        self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS)
+        self.create_subscription(GraspPlan, PLAN_TOPIC, self._on_plan, PLAN_QOS, raw=True)
         self.create_subscription(JointState, joint_states_topic(side), self._on_joints, qos_profile_sensor_data,
                                  raw=True)
         for s in SIDES:
@@ -202,13 +202,12 @@ class AdmittanceNode(Node):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_plan(self, msg: GraspPlan) -> None:
+    def _on_plan(self, data: bytes) -> None:
         try:
-            plan = msg_to_plan(msg)
+            self._pending = plan_from_cdr(data)
         except DualGraspError as exc:
             self.get_logger().error(f"plan rejected, previous plan kept: {exc}")
             return
-        self._pending = (plan, seconds(msg.header.stamp))
         if not self._step_on_joints:  # the node's clock is the controller's: judge the start now
             self._take_plan(self._now())
 

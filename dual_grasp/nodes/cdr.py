@@ -15,6 +15,11 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from types import SimpleNamespace
+
+import numpy as np
+
+from dual_grasp.errors import ConfigError
 
 _ENCAP_LE = b"\x00\x01\x00\x00"
 _STAMP = struct.Struct("<iI")
@@ -209,3 +214,156 @@ def decode_float64_array(data: bytes) -> tuple[float, ...]:
         r.off += 8
     r.u32()  # layout.data_offset
     return r.doubles()
+
+
+# ----------------------------------------------------------------------------- GraspPlan
+_POSE_FIELDS = ("left_base", "left_tool", "right_base", "right_tool")
+_SEQ_BEFORE_POSES = ("time_from_start", "s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd")
+_SEQ_AFTER_TRAJECTORIES = ("f_left", "f_right", "t_left_n", "t_right_n")
+
+
+class _PlanReader(_Reader):
+    """The primitives of a GraspPlan body; float64 arrays as numpy views of the received bytes."""
+
+    __slots__ = ()
+
+    def f64(self) -> float:
+        self.align(8)
+        (v,) = struct.unpack_from("<d", self.data, self.off)
+        self.off += 8
+        return v
+
+    def i32(self) -> int:
+        self.align(4)
+        (v,) = struct.unpack_from("<i", self.data, self.off)
+        self.off += 4
+        return v
+
+    def boolean(self) -> bool:
+        v = self.data[self.off]
+        self.off += 1
+        return bool(v)
+
+    def fixed(self, n: int) -> np.ndarray:
+        """``n`` float64 of a fixed-size array (or n·k of k-double structs), aligned."""
+        if n:
+            self.align(8)
+        end = self.off + 8 * n
+        if end > len(self.data):
+            raise ValueError("message ends inside an array")
+        a = np.frombuffer(self.data, dtype="<f8", count=n, offset=self.off)
+        self.off = end
+        return a
+
+    def sequence(self, width: int = 1) -> np.ndarray:
+        """A sequence of structs of ``width`` float64 each (float64[]: 1, Pose: 7, Twist/Accel: 6), (n, width)."""
+        n = self.u32()
+        return self.fixed(n * width).reshape(n, width)
+
+    def pose(self) -> SimpleNamespace:
+        x, y, z, qx, qy, qz, qw = self.fixed(7).tolist()
+        return SimpleNamespace(position=SimpleNamespace(x=x, y=y, z=z),
+                               orientation=SimpleNamespace(x=qx, y=qy, z=qz, w=qw))
+
+
+def decode_grasp_plan(data: bytes) -> tuple[SimpleNamespace, dict[str, np.ndarray]]:
+    """A serialized dual_grasp_msgs/GraspPlan without building a Python message object per sample.
+
+    rclpy's ``deserialize_message`` takes 56-120 ms for a 1074-sample plan here (a Pose, Twist, Accel and two
+    JointTrajectoryPoints per sample), in the step thread of a controller whose partner declares it silent after
+    20 ms. Returns the message's other fields by their .msg names (``header`` with ``stamp``; the four robot
+    poses with ``position``/``orientation``) and the plan.json ``samples`` arrays, as
+    :func:`dual_grasp.recording.plan_msg.plan_from_fields` takes them.
+
+    Raises
+    ------
+    ConfigError
+        ``<side>_trajectory.points[i].<positions|velocities>`` when a point does not hold 6 joint values,
+        ``<side>_trajectory.joint_names`` when a trajectory does not name 6 joints.
+    ValueError, struct.error
+        When ``data`` is not a complete little-endian CDR GraspPlan.
+    """
+    r = _PlanReader(data)
+    sec, nsec = r.i32(), r.u32()
+    f = SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nsec), frame_id=r.string()))
+    f.motion, f.fp_mode, f.friction_model = r.string(), r.string(), r.string()
+    f.t_e, f.objective = r.f64(), r.f64()
+    f.solver_name, f.solver_status, f.solver_success = r.string(), r.string(), r.boolean()
+    f.iterations, f.solve_time, f.build_time, f.intervals, f.t_lb = r.i32(), r.f64(), r.f64(), r.i32(), r.f64()
+    f.mass, f.inertia = r.f64(), r.fixed(9)
+    f.mu, f.mu_star, f.contact_radius, f.width, f.e_x, f.e_y = (r.f64() for _ in range(6))
+    f.r_bl, f.fp_min, f.fp_max, f.qd_max, f.u_max = r.fixed(9), r.f64(), r.f64(), r.fixed(6), r.fixed(2)
+    f.k1, f.k2, f.g = r.f64(), r.f64(), r.f64()
+    for name in _POSE_FIELDS:
+        setattr(f, name, r.pose())
+    f.path_yaml, f.extras_json = r.string(), r.string()
+    seqs = {name: r.sequence()[:, 0] for name in _SEQ_BEFORE_POSES}
+    samples = {"t": seqs.pop("time_from_start"), **seqs}
+    poses = r.sequence(7)
+    samples["r"] = poses[:, :3]
+    twists, accels = r.sequence(6), r.sequence(6)
+    samples["rd"], samples["omega"] = twists[:, :3], twists[:, 3:]
+    samples["rdd"], samples["omegad"] = accels[:, :3], accels[:, 3:]
+    samples["theta"] = r.sequence()[:, 0]
+    for side in ("left", "right"):
+        samples[f"q_{side}"], samples[f"qd_{side}"] = _trajectory(r, side)
+    for name in _SEQ_AFTER_TRAJECTORIES:
+        samples[name] = r.sequence()[:, 0]
+    samples["t_left_N"], samples["t_right_N"] = samples.pop("t_left_n"), samples.pop("t_right_n")
+    return f, samples
+
+
+def _trajectory(r: _PlanReader, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 6) positions and velocities of a trajectory_msgs/JointTrajectory's points."""
+    r.i32(), r.u32()
+    r.skip_string()
+    names = r.u32()
+    for _ in range(names):
+        r.skip_string()
+    if names != 6:
+        raise ConfigError(f"{side}_trajectory.joint_names", f"must name 6 joints, got {names}")
+    n = r.u32()
+    fast = _uniform_points(r, n)
+    if fast is not None:
+        return fast
+    points = []
+    for _ in range(n):
+        points.append((r.sequence(), r.sequence()))
+        r.sequence(), r.sequence()  # accelerations, effort
+        r.i32(), r.u32()  # time_from_start
+    arrays = []
+    for k, attr in enumerate(("positions", "velocities")):
+        bad = next((i for i, p in enumerate(points) if len(p[k]) != 6), None)
+        if bad is not None:
+            raise ConfigError(f"{side}_trajectory.points[{bad}].{attr}",
+                              f"must hold 6 joint values, got {len(points[bad][k])}")
+        arrays.append(np.concatenate([p[k] for p in points]).reshape(n, 6) if n else np.empty((0, 6)))
+    return arrays[0], arrays[1]
+
+
+def _uniform_points(r: _PlanReader, n: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The ``n`` JointTrajectoryPoints gathered with numpy when every one holds 6 positions, 6 velocities, no
+    accelerations and no effort (how ``plan_to_msg`` writes them); None (nothing read) otherwise.
+
+    Such a point is the positions' length, padding up to the doubles' 8-byte alignment (4 bytes or none), 48 bytes,
+    the velocities' length, padding again, 48 bytes, two empty lengths and the Duration: 128 bytes from an 8-byte
+    aligned start, which the next point then has too; 124 from a start 4 bytes past it.
+    """
+    if n == 0 or r.off % 4:
+        return None
+    size = len(r.data) - 4  # the body: CDR aligns relative to its start
+    first = r.off - 4
+    o = first + 128 * np.arange(n) - (4 * (np.arange(n) > 0) if first % 8 else 0)  # each point's start
+    if o[-1] + 128 > size + 4 * (o[-1] % 8 != 0):
+        return None
+    u32 = np.frombuffer(r.data, dtype="<u4", count=size // 4, offset=4)
+    f64 = np.frombuffer(r.data, dtype="<f8", count=size // 8, offset=4)
+    q_at = o + 4 + np.where(o % 8 == 0, 4, 0)
+    qd_at = q_at + 52 + np.where((q_at + 52) % 8 == 0, 0, 4)
+    rest = (qd_at + 48) // 4
+    if not (np.all(u32[o // 4] == 6) and np.all(u32[(q_at + 48) // 4] == 6) and not u32[rest].any()
+            and not u32[rest + 1].any()):
+        return None
+    r.off = 4 + int(qd_at[-1]) + 64
+    six = np.arange(6)
+    return f64[(q_at // 8)[:, None] + six], f64[(qd_at // 8)[:, None] + six]

@@ -19,6 +19,7 @@ from __future__ import annotations
 import array
 import json
 import math
+import struct
 from collections.abc import Callable
 from typing import Any
 
@@ -30,10 +31,12 @@ from geometry_msgs.msg import Accel, Point, Pose, Quaternion, Twist, Vector3
 from scipy.spatial.transform import Rotation
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.plan import SCHEMA, Plan, plain_data
-from dual_grasp.recording.plan_msg import SCALAR_SAMPLES, gc_paused, plan_from_msg
+from dual_grasp.nodes import cdr
+from dual_grasp.recording.plan_msg import SCALAR_SAMPLES, gc_paused, plan_from_fields, plan_from_msg
 
 FRAME_ID = "world"  # F_0
 
@@ -237,3 +240,16 @@ def _pose(T: np.ndarray) -> Pose:
     x, y, z = np.asarray(T, dtype=float)[:3, 3].tolist()
     qx, qy, qz, qw = Rotation.from_matrix(np.asarray(T, dtype=float)[:3, :3]).as_quat().tolist()
     return Pose(position=Point(x=x, y=y, z=z), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+
+def plan_from_cdr(data: bytes) -> tuple[Plan, float]:
+    """A serialized GraspPlan (a ``raw=True`` subscription's bytes) as a validated plan and its ``header.stamp`` (s),
+    like :func:`msg_to_plan` but without rclpy's message objects (:func:`dual_grasp.nodes.cdr.decode_grasp_plan`:
+    ~2 ms instead of 60-130 ms for a 1000-sample plan); a ConfigError names the malformed field, or ``GraspPlan``
+    for bytes that are not a whole message."""
+    try:
+        fields, samples = cdr.decode_grasp_plan(data)
+    except (ValueError, struct.error, UnicodeDecodeError) as exc:
+        raise ConfigError("GraspPlan", f"not a complete serialized message ({exc})") from None
+    with gc_paused():
+        return plan_from_fields(fields, samples, Plan.from_dict, SCHEMA), seconds(fields.header.stamp)

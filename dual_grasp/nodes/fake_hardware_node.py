@@ -87,7 +87,7 @@ from dual_grasp.model.path import ObjectMotion, motion_path, rot_xyz
 from dual_grasp.model.scene import SIDES, Scene, load_scene
 from dual_grasp.nodes import cdr
 from dual_grasp.nodes._runner import freeze_heap, run_node, sched_fifo
-from dual_grasp.nodes.convert import joint_names, msg_to_plan, seconds
+from dual_grasp.nodes.convert import joint_names, plan_from_cdr
 from dual_grasp.nodes.interfaces import LATCHED_QOS, PLAN_QOS
 from dual_grasp.nodes.params import NodeParam, declare
 from dual_grasp.sim.driver import PARAMS as DRIVER_PARAMS
@@ -189,7 +189,7 @@ class FakeHardwareNode(Node):
                                     lambda req, resp, s=s, name=name, call=call: self._on_trigger(s, name, call, resp))
             self.create_subscription(Float64MultiArray, topics.command_topic(s),
                                      lambda data, s=s: self._on_command(s, data), 10, raw=True)
-        self.create_subscription(GraspPlan, topics.PLAN_TOPIC, self._on_plan, PLAN_QOS)
+        self.create_subscription(GraspPlan, topics.PLAN_TOPIC, self._on_plan, PLAN_QOS, raw=True)
         self._js = {s: cdr.JointStateCodec(joint_names(s)) for s in driven}
         self._ft = {s: cdr.WrenchStampedCodec(arm.frame_id) for s, arm in self.arms.items()}
         self._cw = cdr.WrenchStampedCodec("world")
@@ -231,11 +231,11 @@ class FakeHardwareNode(Node):
         self._publish(self.sim.step(np.zeros(6), np.zeros(6)))
         self.steps += 1
 
-    def _on_plan(self, msg: GraspPlan) -> None:
+    def _on_plan(self, data: bytes) -> None:
         if self.planned:
             return
         try:
-            plan = msg_to_plan(msg)
+            plan, stamp = plan_from_cdr(data)
         except DualGraspError as exc:
             self.get_logger().error(f"plan rejected: {exc}")
             return
@@ -255,7 +255,7 @@ class FakeHardwareNode(Node):
             self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)
             self.get_logger().info(f"moved the arms to the plan's start (up to {off * 1e3:.1f} mrad away)")
         freeze_heap()  # the scene and the plan live as long as the run: out of the collector's full passes
-        self.t_release = seconds(msg.header.stamp)
+        self.t_release = stamp
         self.get_logger().info(f"plan {plan.motion!r}: the support lets go from t = {self.t_release:.3f} s once "
                                "both palms squeeze the box")
         if self.mode == "lockstep":

@@ -29,6 +29,10 @@ from dual_grasp.errors import ConfigError
 PlanT = TypeVar("PlanT")
 SIDES = ("left", "right")
 SCALAR_SAMPLES = ("s", "sd", "sdd", "sddd", "f_p", "fpd", "fpdd")  # per-sample float64[] fields, same name
+_FLAT = ("theta", "f_left", "f_right")  # (n, 3) samples sent flattened, 3n entries
+# libyaml's safe loader where PyYAML has it: the path's ~1000 tokens take 3 ms in pure Python, in a controller's
+# step thread
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 # plan.json key → GraspPlan field, for error messages about a received message.
 _MSG_FIELD = {
@@ -76,8 +80,18 @@ def plan_from_msg(msg: Any, from_dict: Callable[[dict[str, Any], str], PlanT], s
     """
     with gc_paused():
         samples = _read_samples(msg)
+    return plan_from_fields(msg, samples, from_dict, schema)
+
+
+def plan_from_fields(msg: Any, samples: dict[str, Any], from_dict: Callable[[dict[str, Any], str], PlanT],
+                     schema: str) -> PlanT:
+    """:func:`plan_from_msg` for a message read elsewhere: ``msg`` has every GraspPlan field but the per-sample
+    ones, which ``samples`` holds by their plan.json names (``theta``, ``f_left``, ``f_right`` still flattened,
+    (3n,); ``r`` (n, 3), ``q_*``/``qd_*`` (n, 6)), e.g. from ``nodes.cdr.decode_grasp_plan``."""
+    n = len(samples["t"])
+    samples = {name: _rows(a, 3, name, n) if name in _FLAT else _arr(a) for name, a in samples.items()}
     try:
-        path = yaml.safe_load(msg.path_yaml)
+        path = yaml.load(msg.path_yaml, Loader=_YAML_LOADER)
     except yaml.YAMLError as exc:
         raise ConfigError("path_yaml", f"not valid YAML ({str(exc).splitlines()[0]})") from None
     try:
@@ -119,26 +133,24 @@ def plan_from_msg(msg: Any, from_dict: Callable[[dict[str, Any], str], PlanT], s
         raise _in_msg_terms(exc) from None
 
 
-def _read_samples(msg: Any) -> dict[str, np.ndarray]:
-    """The plan.json ``samples`` arrays of a message (shapes checked later by parse_samples)."""
-    n = len(msg.time_from_start)
-    samples: dict[str, np.ndarray] = {"t": _arr(msg.time_from_start)}
+def _read_samples(msg: Any) -> dict[str, Any]:
+    """The plan.json ``samples`` arrays of a message, ``theta``/``f_left``/``f_right`` flattened (shapes checked by
+    :func:`plan_from_fields` and parse_samples)."""
+    samples: dict[str, Any] = {"t": msg.time_from_start}
     for name in SCALAR_SAMPLES:
-        samples[name] = _arr(getattr(msg, name))
+        samples[name] = getattr(msg, name)
     samples["r"] = np.array([(q.position.x, q.position.y, q.position.z) for q in msg.object_poses]).reshape(-1, 3)
     samples["rd"], samples["omega"] = _unpack_pairs(msg.object_twists)
     samples["rdd"], samples["omegad"] = _unpack_pairs(msg.object_accels)
-    samples["theta"] = _rows(msg.theta, 3, "theta", n)
+    samples["theta"] = msg.theta
     for side in SIDES:
         traj = getattr(msg, f"{side}_trajectory")
         if len(traj.joint_names) != 6:
             raise ConfigError(f"{side}_trajectory.joint_names", f"must name 6 joints, got {len(traj.joint_names)}")
         samples[f"q_{side}"] = _points(traj.points, "positions", f"{side}_trajectory.points")
         samples[f"qd_{side}"] = _points(traj.points, "velocities", f"{side}_trajectory.points")
-    samples["f_left"] = _rows(msg.f_left, 3, "f_left", n)
-    samples["f_right"] = _rows(msg.f_right, 3, "f_right", n)
-    samples["t_left_N"] = _arr(msg.t_left_n)
-    samples["t_right_N"] = _arr(msg.t_right_n)
+    samples["f_left"], samples["f_right"] = msg.f_left, msg.f_right
+    samples["t_left_N"], samples["t_right_N"] = msg.t_left_n, msg.t_right_n
     return samples
 
 

@@ -4,7 +4,8 @@ Every node as its own console script over DDS, on the system clock, the simulato
 controllers stepping on its joint states with their 20 ms silence limits. For each motion × f_p mode × seed
 it runs the demo and prints the exit code, the verdict (box held, palm-to-box motion, worst true friction
 ratio, ε_med / ε_max against the true contact force), the simulator loop's steps/s, p99 and worst period
-error and steps late by more than a period, and the first controller fault; then how many runs held. The
+error and steps late by more than a period, the share of the simulator's steps whose /clock the recorder wrote
+(a starved recorder falls behind and loses the rest), and the first controller fault; then how many runs held. The
 figures depend on the host's scheduling (see README, "Lockstep and realtime speed"), so run it on a quiet
 machine; the load average before the runs is printed.
 
@@ -27,7 +28,8 @@ from pathlib import Path
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-LOOP = re.compile(r"realtime loop: \d+ steps, ([\d.]+) steps/s, .*p99 ([\d.]+) ms, max ([\d.]+) ms, (\d+) late")
+LOOP = re.compile(r"realtime loop: (\d+) steps, ([\d.]+) steps/s, .*p99 ([\d.]+) ms, max ([\d.]+) ms, (\d+) late")
+CLOCK = re.compile(r"^  /clock: (\d+)$", re.M)
 
 
 def run(motion: str, mode: str, seed: int, out: Path) -> dict:
@@ -41,16 +43,22 @@ def run(motion: str, mode: str, seed: int, out: Path) -> dict:
     log = out / "logs" / "fake_hardware_node.log"
     m = LOOP.search(log.read_text(encoding="utf-8")) if log.exists() else None
     if m:
-        row.update(rate=float(m[1]), p99=float(m[2]), worst=float(m[3]), late=int(m[4]))
+        row.update(rate=float(m[2]), p99=float(m[3]), worst=float(m[4]), late=int(m[5]))
+        rec = out / "logs" / "recorder_node.log"
+        clock = CLOCK.search(rec.read_text(encoding="utf-8")) if rec.exists() else None
+        if clock:  # the simulator publishes /clock once per step: the share of the 500 Hz streams recorded
+            row["recorded"] = 100.0 * int(clock[1]) / int(m[0])
     metrics = out / "metrics.json"
     if metrics.exists():
         d = json.loads(metrics.read_text(encoding="utf-8"))
-        palms = d["palms"].values()
-        row.update(held=d["verdict"]["held"], slip_mm=max(p["slip_mm"] for p in palms),
-                   slip_deg=max(p["slip_deg"] for p in palms), cone=max(p["friction_max"] for p in palms),
-                   eps_med=max(abs(p["eps_med"]) for p in palms), eps_max=max(abs(p["eps_max"]) for p in palms))
+        palms = list(d["palms"].values())  # none when the record holds no palm force in the grasp window
+        row["held"] = d["verdict"]["held"]
+        if palms:
+            row.update(slip_mm=max(p["slip_mm"] or 0.0 for p in palms),
+                       slip_deg=max(p["slip_deg"] or 0.0 for p in palms), cone=max(p["friction_max"] for p in palms),
+                       eps_med=max(abs(p["eps_med"]) for p in palms), eps_max=max(abs(p["eps_max"]) for p in palms))
         faults = [why for _, _, state, why in d["transitions"] if state in ("ABORTED", "STOPPING")]
-        row["fault"] = faults[0] if faults else ""
+        row["fault"] = faults[0] if faults else ("" if row["held"] else d["verdict"]["reasons"][0])
     else:
         row.update(held=False, fault=(proc.stderr.strip().splitlines() or ["no metrics.json"])[-1])
     return row
@@ -71,7 +79,7 @@ def main() -> None:
           f"Linux {platform.release()}, Python {platform.python_version()}; load average before "
           f"{os.getloadavg()[0]:.2f}")
     print(f"{'motion':<6} {'f_p':<8} {'seed':>4} {'rc':>3} {'held':>4}  {'mm':>5} {'deg':>5} {'cone':>5} "
-          f"{'eps_med':>7} {'eps_max':>7}  {'steps/s':>7} {'p99 ms':>6} {'max ms':>6} {'late':>4}  fault")
+          f"{'eps_med':>7} {'eps_max':>7}  {'steps/s':>7} {'p99 ms':>6} {'max ms':>6} {'late':>4} {'rec %':>5}  fault")
     rows = []
     for motion in args.motions:
         for mode in args.modes:
@@ -81,7 +89,8 @@ def main() -> None:
                 print(f"{motion:<6} {mode:<8} {seed:>4} {row['rc']:>3} {'yes' if row['held'] else 'NO':>4}  "
                       f"{cell(row, 'slip_mm', '5.2f')} {cell(row, 'slip_deg', '5.2f')} {cell(row, 'cone', '5.3f')} "
                       f"{cell(row, 'eps_med', '7.2f')} {cell(row, 'eps_max', '7.2f')}  {cell(row, 'rate', '7.1f')} "
-                      f"{cell(row, 'p99', '6.2f')} {cell(row, 'worst', '6.2f')} {cell(row, 'late', '4d')}  "
+                      f"{cell(row, 'p99', '6.2f')} {cell(row, 'worst', '6.2f')} {cell(row, 'late', '4d')} "
+                      f"{cell(row, 'recorded', '5.0f')}  "
                       f"{row['fault'][:90]}", flush=True)
     held = sum(r["held"] for r in rows)
     worst = [r["worst"] for r in rows if "worst" in r]

@@ -142,3 +142,24 @@ def test_a_gap_in_the_recorded_box_pose_is_not_palm_to_box_motion(plan) -> None:
     for side in SIDES:
         assert m.palms[side].slip_mm == pytest.approx(whole.palms[side].slip_mm, abs=1e-6), side
     assert judge(m).held
+
+
+def test_a_record_that_ends_before_the_motion_is_not_judged_held(plan) -> None:
+    """A realtime recorder starved of CPU fell seconds behind and lost everything after the pre-squeeze: no abort, no
+    palm force and no box pose in the grasp window, and the verdict must not say held (the controllers had
+    halted). A record cut off right at t_e, as by a recorder stopped at s = 1, is still judged."""
+    data = run_of(plan)
+
+    def cut(at: float) -> RunData:
+        short = RunData(plan=plan, plan_source="test", object_pose=tuple(x[data.object_pose[0] <= at]
+                                                                      for x in data.object_pose))
+        for side in SIDES:
+            t = data.joints[side][0]
+            short.joints[side] = tuple(x[t <= at] for x in data.joints[side])
+            short.contact[side] = tuple(x[data.contact[side][0] <= at] for x in data.contact[side])
+        short.states = [st for st in data.states if st[0] <= at]
+        return short
+
+    v = judge(compute_metrics(cut(-0.09)))
+    assert not v.held and any(r.startswith("not judged: the record ends at t = -0.09") for r in v.reasons), v
+    assert judge(compute_metrics(cut(plan.t_e - 0.05))).held

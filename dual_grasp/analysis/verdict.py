@@ -12,7 +12,11 @@ The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
 4. the friction cone with the TRUE μ (eq 12c) reached for more than :data:`CONE_RUN_S` in a row
    during the grasp window (s = 0 to the release or the end of the record). A sliding contact sits
    on the cone (its friction force cannot leave it), so "reached" is a ratio ≥ ``run.CONE_LIMIT`` (0.99);
-   a contact that opened (f_N ≤ 0) counts too.
+   a contact that opened (f_N ≤ 0) counts too;
+5. the record ends before the motion does (no release recorded and the last sample more than
+   :data:`RECORD_SHORT` before t_e): nothing after it can be judged, and an abort or a fail-safe stop in it
+   may be what was lost (a realtime recorder starved of CPU fell 7 s behind and lost everything after the
+   pre-squeeze, while the controllers halted).
 
 Criteria whose data were not recorded are named in the reasons of a held verdict ("not checked").
 """
@@ -32,6 +36,7 @@ PALM_MOTION_DEG = 5.0  # deg, the same for rotation (~2° of pad twist)
 TRUE_SLIP_MM = 2.0  # mm, contact-against-box sliding (ground truth)
 TRUE_SLIP_DEG = 1.0  # deg
 CONE_RUN_S = 0.01  # s, longest tolerated stretch at the cone: 5 samples at 500 Hz, a contact transient
+RECORD_SHORT = 0.1  # s, how much earlier than t_e a record may end (a recorder stopped right after s = 1)
 EXIT_NOT_HELD = 3  # exit code of simulate / analyze / demo when the box was not held (2 = bad input)
 
 
@@ -77,6 +82,10 @@ def judge(m: RunMetrics) -> Verdict:
     failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason[len(FAIL_SAFE):]})"
                for t, side, reason in halts]
     aborts += halts
+    end = m.grasp_window[1]
+    if not m.released and end < m.t_e - RECORD_SHORT:
+        failed.append(f"not judged: the record ends at t = {end:.3f} s, before the motion's end at t_e = {m.t_e:.3f} s "
+                      "(a recorder that fell behind or stopped early; see the controllers' logs)")
     if not aborts:
         checked.append("no controller abort" if m.transitions else "controller states not recorded")
 

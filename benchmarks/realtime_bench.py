@@ -47,7 +47,7 @@ def run(motion: str, mode: str, seed: int, out: Path) -> dict:
         rec = out / "logs" / "recorder_node.log"
         clock = CLOCK.search(rec.read_text(encoding="utf-8")) if rec.exists() else None
         if clock:  # the simulator publishes /clock once per step: the share of the 500 Hz streams recorded
-            row["recorded"] = 100.0 * int(clock[1]) / int(m[0])
+            row["recorded"] = 100.0 * int(clock[1]) / int(m[1])
     metrics = out / "metrics.json"
     if metrics.exists():
         d = json.loads(metrics.read_text(encoding="utf-8"))

@@ -163,3 +163,15 @@ def test_a_record_that_ends_before_the_motion_is_not_judged_held(plan) -> None:
     v = judge(compute_metrics(cut(-0.09)))
     assert not v.held and any(r.startswith("not judged: the record ends at t = -0.09") for r in v.reasons), v
     assert judge(compute_metrics(cut(plan.t_e - 0.05))).held
+
+
+def test_a_fail_safe_hold_without_its_stopping_state_is_not_held(plan) -> None:
+    """A recorder that lost the 0.3 s STOPPING state still records the HOLDING that ends it, 'halted: ...'."""
+    data = run_of(plan)
+    data.states = [st for st in data.states if not (st[1] == "left" and st[2] == "HOLDING")]
+    data.states.append((2.0, "left", "HOLDING", "halted: left wrench silent for 23.3 ms (limit 20 ms); stopped at "
+                        "s = 0.586, squeeze kept", 0.0, False))
+    data.states.sort()
+    v = judge(compute_metrics(data))
+    assert not v.held and v.reasons == [
+        "left controller stopped fail-safe at t = 2.000 s (left wrench silent for 23.3 ms (limit 20 ms))"], v

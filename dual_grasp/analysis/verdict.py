@@ -3,7 +3,8 @@
 The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
 
 1. a controller aborted (AdmittanceState ABORTED) or made a fail-safe stop (STOPPING with a reason
-   starting :data:`FAIL_SAFE`: a robot or the other controller failed);
+   starting :data:`FAIL_SAFE`: a robot or the other controller failed; or, where the record lost that STOPPING,
+   the HOLDING that ends it, :data:`HALTED`);
 2. the box left the palms: palm-to-box motion above :data:`PALM_MOTION_MM` or :data:`PALM_MOTION_DEG`
    (palm pose from the joint states against the box pose; the elastic pads alone deflect about
    2 mm / 2° on the shipped demo, so smaller motion is not evidence of slip);
@@ -30,6 +31,9 @@ from dual_grasp.analysis.run import RunMetrics
 FAIL_SAFE = "halt: "
 """Reason prefix of a controller's fail-safe stop (``dual_grasp.control.supervisor.HALT``; analysis does not
 import the control layer, test_verdict checks that the two agree)."""
+HALTED = "halted: "
+"""Reason prefix of the HOLDING that ends a fail-safe stop (``supervisor.HALTED``): a fault all the same, and what a
+record that lost the short STOPPING state still shows."""
 
 PALM_MOTION_MM = 5.0  # mm, palm-to-box translation that the pads' deflection (~2 mm) cannot explain
 PALM_MOTION_DEG = 5.0  # deg, the same for rotation (~2° of pad twist)
@@ -77,10 +81,12 @@ def judge(m: RunMetrics) -> Verdict:
     aborts = [(t, side, reason) for t, side, name, reason in m.transitions if name == "ABORTED"]
     failed += [f"{side} controller aborted at t = {t:.3f} s ({reason or 'no reason given'})"
                for t, side, reason in aborts]
-    halts = [(t, side, reason) for t, side, name, reason in m.transitions
+    halts = [(t, side, reason[len(FAIL_SAFE):]) for t, side, name, reason in m.transitions
              if name == "STOPPING" and reason.startswith(FAIL_SAFE)]
-    failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason[len(FAIL_SAFE):]})"
-               for t, side, reason in halts]
+    halted = {side for _, side, _ in halts}
+    halts += [(t, side, reason[len(HALTED):].split("; stopped at", 1)[0]) for t, side, name, reason in m.transitions
+              if name == "HOLDING" and reason.startswith(HALTED) and side not in halted]
+    failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason})" for t, side, reason in halts]
     aborts += halts
     end = m.grasp_window[1]
     if not m.released and end < m.t_e - RECORD_SHORT:

@@ -57,6 +57,12 @@ class NodeProcesses:
         self.killed.add(name)
         self.procs[name].kill()
 
+    def pause(self, names: list[str]) -> None:
+        """SIGSTOP ``names`` (a later :meth:`stop` continues them to take its SIGINT)."""
+        for n in names:
+            if self.procs[n].poll() is None:
+                self.procs[n].send_signal(signal.SIGSTOP)
+
     def stop(self, names: list[str], timeout: float = 20.0) -> None:
         """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``); a stopped node is continued to take it."""
         for n in names:

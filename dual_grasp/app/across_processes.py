@@ -146,9 +146,10 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                 ex.spin_once(timeout_sec=0.01)
         if opts.realtime:
             # the realtime nodes leave the recorder the kernel's reserve for normal-priority work, and it falls
-            # seconds behind (README, "Lockstep and realtime speed"): with the world stopped it writes what its
-            # subscriptions still hold
-            procs.pause([n for n in procs.procs if n != "recorder_node"])
+            # seconds behind (README, "Lockstep and realtime speed"): with the controllers frozen and the simulator
+            # stopped (its loop statistics taken before any pause) it writes what its subscriptions still hold
+            procs.pause([n for n in procs.procs if n not in ("recorder_node", "fake_hardware_node")])
+            procs.stop(["fake_hardware_node"])
         procs.stop(["recorder_node"])
         if replan is not None:
             res.replan = replan_line(replan, asked, switched, t_start, res)

@@ -175,3 +175,11 @@ def test_a_fail_safe_hold_without_its_stopping_state_is_not_held(plan) -> None:
     v = judge(compute_metrics(data))
     assert not v.held and v.reasons == [
         "left controller stopped fail-safe at t = 2.000 s (left wrench silent for 23.3 ms (limit 20 ms))"], v
+
+
+def test_a_plan_that_no_controller_executed_is_not_held(plan) -> None:
+    """Both controllers refused a plan that reached them late: the box stayed on its support, nothing moved."""
+    data = run_of(plan)
+    data.states = [(t, side, "IDLE", "plan refused", 0.0, False) for t in (-1.0, 0.5, 3.0) for side in SIDES]
+    v = judge(compute_metrics(data))
+    assert not v.held and v.reasons[0].startswith("not judged: no controller executed the plan"), v

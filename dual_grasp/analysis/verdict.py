@@ -14,7 +14,10 @@ The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
    during the grasp window (s = 0 to the release or the end of the record). A sliding contact sits
    on the cone (its friction force cannot leave it), so "reached" is a ratio ≥ ``run.CONE_LIMIT`` (0.99);
    a contact that opened (f_N ≤ 0) counts too;
-5. the record ends before the motion does (no release recorded and the last sample more than
+5. the controllers' states were recorded but none reached EXECUTING or a later state (:data:`EXECUTED`): the plan
+   was not executed (both
+   controllers refused a plan that reached them too late, and the verdict had said held);
+6. the record ends before the motion does (no release recorded and the last sample more than
    :data:`RECORD_SHORT` before t_e): nothing after it can be judged, and an abort or a fail-safe stop in it
    may be what was lost (a realtime recorder starved of CPU fell 7 s behind and lost everything after the
    pre-squeeze, while the controllers halted).
@@ -41,6 +44,7 @@ TRUE_SLIP_MM = 2.0  # mm, contact-against-box sliding (ground truth)
 TRUE_SLIP_DEG = 1.0  # deg
 CONE_RUN_S = 0.01  # s, longest tolerated stretch at the cone: 5 samples at 500 Hz, a contact transient
 RECORD_SHORT = 0.1  # s, how much earlier than t_e a record may end (a recorder stopped right after s = 1)
+EXECUTED = ("EXECUTING", "STOPPING", "HOLDING", "RELEASING")  # states only a controller that executed the plan reaches
 EXIT_NOT_HELD = 3  # exit code of simulate / analyze / demo when the box was not held (2 = bad input)
 
 
@@ -88,6 +92,9 @@ def judge(m: RunMetrics) -> Verdict:
               if name == "HOLDING" and reason.startswith(HALTED) and side not in halted]
     failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason})" for t, side, reason in halts]
     aborts += halts
+    if m.transitions and not aborts and not any(name in EXECUTED for _, _, name, _ in m.transitions):
+        failed.append("not judged: no controller executed the plan (no EXECUTING state or later recorded; a refused "
+                      "plan is in the controllers' logs)")
     end = m.grasp_window[1]
     if not m.released and end < m.t_e - RECORD_SHORT:
         failed.append(f"not judged: the record ends at t = {end:.3f} s, before the motion's end at t_e = {m.t_e:.3f} s "

@@ -17,9 +17,11 @@ if TYPE_CHECKING:
 
 STATE_DECIMATION = 5
 # s between the plan's stamping and the start of the pre-squeeze: sim time stands still until the
-# simulator is built in lockstep; in realtime the wall clock does not (the plan's transfer to three readers
-# takes 0.15-2 s here, and a controller refuses a plan that leaves it less than its pre-squeeze)
-START_MARGIN = {"lockstep": 0.2, "realtime": 1.5}
+# simulator is built in lockstep; in realtime the wall clock does not, and a controller refuses a plan that
+# leaves it less than its pre-squeeze. The 624 KB plan reached 7 of 36 readers here 0.3-2.5 s after it was
+# published (both controllers of one run 1.55 s late: the run did nothing): a fragment lost on the way waits
+# for the writer's next heartbeat, every 3 s by Fast DDS's default
+START_MARGIN = {"lockstep": 0.2, "realtime": 3.5}
 VIDEO_FPS = 25.0  # frames per s of sim time (played back at real speed)
 # s from a mass change to the stamp of the re-plan it asks for: the plan must reach the controllers before it. In
 # one process the solve stalls the sim clock (it runs on the executor's thread; in realtime the sim steps late

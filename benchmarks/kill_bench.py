@@ -1,0 +1,113 @@
+"""A controller process killed while the box is held: ``dual-grasp demo --realtime --processes --fault kill:SIDE@T``.
+
+The ``kill`` fault of the fault catalogue as the cell would see it: SIGKILL on one controller's process, whose arm
+then keeps its last velocity command (the fake hardware's forward_velocity_controller does, as the real one does)
+until the other controller finds it silent and stops it through its driver (``hand_back_control``). Per run, from
+the recorded bag: the time from the kill until both arms' joint speeds stay below 0.02 rad/s (target 0.5 s;
+counted from the time the demo printed for the kill, the newest controller state it had, so the kill came at or
+after it and the figure is an upper bound), the largest true contact force of either palm (its norm: an upper
+bound of the normal force; target fp_max + 10 N), the palm-to-box motion (target 5 mm), how long the record goes
+on after the kill (target 1 s), the exit code (target non-zero) and the verdict's first reason. A run that stops
+fail-safe before the kill time (a host stall, README "Lockstep and realtime speed") is reported as not reaching
+the kill. Needs a quiet machine.
+
+    python benchmarks/kill_bench.py [--motion 6d1] [--sides left right] [--at 1.0 3.0] [--repeat 1]
+        [--out runs/kill_bench]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+from dual_grasp.analysis.run import compute_metrics, load_run  # noqa: E402
+from dual_grasp.model.scene import load_scene  # noqa: E402
+
+REST = 0.02  # rad/s, every joint of both arms below it: at rest
+KILLED = re.compile(r"killed \(SIGKILL\) at t = ([\d.]+) s")
+
+
+def run(motion: str, side: str, at: float, out: Path) -> dict:
+    """One demo run with the kill; its figures from the bag and metrics.json."""
+    cmd = [str(Path(sys.executable).parent / "dual-grasp"), "demo", "--realtime", "--processes", "--motion", motion,
+           "--fault", f"kill:{side}@{at:g}", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    row: dict = {"side": side, "at": at, "rc": proc.returncode}
+    killed = KILLED.search(proc.stderr)
+    metrics = out / "metrics.json"
+    if not metrics.exists():
+        row["note"] = (proc.stderr.strip().splitlines() or ["no metrics.json"])[-1]
+        return row
+    verdict = json.loads(metrics.read_text(encoding="utf-8"))["verdict"]
+    row["reason"] = verdict["reasons"][0] if verdict["reasons"] else ""
+    if killed is None:
+        row["note"] = "the run ended before the kill time"
+        return row
+    t_kill = float(killed[1])
+    data = load_run(out / "run.mcap")
+    m = compute_metrics(data)
+    halts = [t for t, _, name, _ in m.transitions if name in ("STOPPING", "ABORTED")]
+    if halts and min(halts) < t_kill - 0.01:
+        row["note"] = f"a fail-safe stop at t = {min(halts):.3f} s came before the kill"
+        return row
+    settle = []
+    for t, _, qd in data.joints.values():
+        moving = (t >= t_kill) & (np.abs(qd).max(axis=1) >= REST)
+        settle.append(float(t[moving].max()) - t_kill if moving.any() else 0.0)
+    row.update(t_kill=t_kill, rest=max(settle),
+               force=max(float(np.linalg.norm(w[:, :3], axis=1).max()) for _, w in data.contact.values()),
+               palm_box=max(p.slip_mm or 0.0 for p in m.palms.values()) if m.palms else None,
+               after=max(float(t[-1]) for t, _, _ in data.joints.values()) - t_kill)
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--motion", default="6d1")
+    ap.add_argument("--sides", nargs="+", default=["left", "right"], choices=["left", "right"])
+    ap.add_argument("--at", nargs="+", type=float, default=[1.0, 3.0], help="s after s = 0")
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=Path("runs/kill_bench"))
+    args = ap.parse_args()
+    fp_limit = load_scene().fp_max + 10.0
+    print(f"machine: {platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+          f"Linux {platform.release()}, Python {platform.python_version()}; load average before "
+          f"{os.getloadavg()[0]:.2f}")
+    print(f"{args.motion}: both arms at rest (< {REST} rad/s) within 0.5 s of the kill, |contact force| <= "
+          f"{fp_limit:g} N, palm-to-box <= 5 mm, record >= 1 s after, exit != 0")
+    print(f"{'side':<5} {'at s':>4} {'run':>3} {'rc':>3}  {'rest s':>6} {'force N':>7} {'palm mm':>7} {'after s':>7}  "
+          "verdict / note")
+    rows = []
+    for side in args.sides:
+        for at in args.at:
+            for k in range(args.repeat):
+                row = run(args.motion, side, at, args.out / f"{side}_{at:g}_{k}")
+                rows.append(row)
+                if "rest" in row:
+                    figures = (f"{row['rest']:6.3f} {row['force']:7.1f} "
+                               f"{'-' if row['palm_box'] is None else format(row['palm_box'], '7.2f'):>7} "
+                               f"{row['after']:7.2f}")
+                else:
+                    figures = f"{'-':>6} {'-':>7} {'-':>7} {'-':>7}"
+                print(f"{side:<5} {at:4g} {k:3d} {row['rc']:3d}  {figures}  {row.get('note') or row.get('reason', '')}"
+                      [:200], flush=True)
+    shown = [r for r in rows if "rest" in r]
+    ok = [r for r in shown if r["rest"] <= 0.5 and r["force"] <= fp_limit and (r["palm_box"] or 0.0) <= 5.0
+          and r["after"] >= 1.0 and r["rc"] != 0]
+    print(f"\nkill reached in {len(shown)} of {len(rows)} runs; {len(ok)} of them met every target"
+          + (f"; at rest after {min(r['rest'] for r in shown):.3f}-{max(r['rest'] for r in shown):.3f} s, "
+             f"force <= {max(r['force'] for r in shown):.1f} N" if shown else ""))
+
+
+if __name__ == "__main__":
+    main()

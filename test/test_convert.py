@@ -118,6 +118,20 @@ def test_truncated_bytes_are_one_error(cut):
     assert info.value.field == "GraspPlan" and "\n" not in str(info.value)
 
 
+def test_every_cut_of_the_bytes_is_one_error_or_the_whole_plan():
+    """Bytes cut anywhere (a message ends early, or only padding is lost) decode to the plan or give one ConfigError
+    naming GraspPlan: never another exception in a node's callback."""
+    plan = fake_plan(n=3)
+    wire = serialize_message(plan_to_msg(plan, STAMP))
+    for end in range(len(wire)):
+        try:
+            back, _ = plan_from_cdr(wire[:end])
+        except ConfigError as exc:
+            assert exc.field == "GraspPlan", (end, str(exc))
+        else:
+            _assert_same(plan, back)
+
+
 def test_message_layout_for_ros_consumers():
     plan = fake_plan(n=20)
     msg = plan_to_msg(plan, STAMP)

@@ -240,9 +240,9 @@ class _PlanReader(_Reader):
         return v
 
     def boolean(self) -> bool:
-        v = self.data[self.off]
+        (v,) = struct.unpack_from("<?", self.data, self.off)
         self.off += 1
-        return bool(v)
+        return v
 
     def fixed(self, n: int) -> np.ndarray:
         """``n`` float64 of a fixed-size array (or n·k of k-double structs), aligned."""

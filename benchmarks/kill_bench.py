@@ -30,10 +30,10 @@ import numpy as np
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from dual_grasp.analysis.run import compute_metrics, load_run  # noqa: E402
+from dual_grasp.analysis.run import load_run  # noqa: E402
+from dual_grasp.app.closed_loop import REST_SPEED, stop_time  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 
-REST = 0.02  # rad/s, every joint of both arms below it: at rest
 KILLED = re.compile(r"killed \(SIGKILL\) at t = ([\d.]+) s")
 
 
@@ -48,25 +48,22 @@ def run(motion: str, side: str, at: float, out: Path) -> dict:
     if not metrics.exists():
         row["note"] = (proc.stderr.strip().splitlines() or ["no metrics.json"])[-1]
         return row
-    verdict = json.loads(metrics.read_text(encoding="utf-8"))["verdict"]
-    row["reason"] = verdict["reasons"][0] if verdict["reasons"] else ""
+    m = json.loads(metrics.read_text(encoding="utf-8"))  # the demo's analysis of the bag
+    reasons = m["verdict"]["reasons"]
+    row["reason"] = reasons[0] if reasons else ""
     if killed is None:
         row["note"] = "the run ended before the kill time"
         return row
     t_kill = float(killed[1])
-    data = load_run(out / "run.mcap")
-    m = compute_metrics(data)
-    halts = [t for t, _, name, _ in m.transitions if name in ("STOPPING", "ABORTED")]
+    halts = [t for t, _, name, _ in m["transitions"] if name in ("STOPPING", "ABORTED")]
     if halts and min(halts) < t_kill - 0.01:
         row["note"] = f"a fail-safe stop at t = {min(halts):.3f} s came before the kill"
         return row
-    settle = []
-    for t, _, qd in data.joints.values():
-        moving = (t >= t_kill) & (np.abs(qd).max(axis=1) >= REST)
-        settle.append(float(t[moving].max()) - t_kill if moving.any() else 0.0)
-    row.update(t_kill=t_kill, rest=max(settle),
+    data = load_run(out / "run.mcap")  # the joint speeds and contact forces, which metrics.json does not keep
+    palms = m["palms"].values()
+    row.update(t_kill=t_kill, rest=max(stop_time(t, qd, t_kill) for t, _, qd in data.joints.values()),
                force=max(float(np.linalg.norm(w[:, :3], axis=1).max()) for _, w in data.contact.values()),
-               palm_box=max(p.slip_mm or 0.0 for p in m.palms.values()) if m.palms else None,
+               palm_box=max(p["slip_mm"] or 0.0 for p in palms) if palms else None,
                after=max(float(t[-1]) for t, _, _ in data.joints.values()) - t_kill)
     return row
 
@@ -83,7 +80,7 @@ def main() -> None:
     print(f"machine: {platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Linux {platform.release()}, Python {platform.python_version()}; load average before "
           f"{os.getloadavg()[0]:.2f}")
-    print(f"{args.motion}: both arms at rest (< {REST} rad/s) within 0.5 s of the kill, |contact force| <= "
+    print(f"{args.motion}: both arms at rest (< {REST_SPEED} rad/s) within 0.5 s of the kill, |contact force| <= "
           f"{fp_limit:g} N, palm-to-box <= 5 mm, record >= 1 s after, exit != 0")
     print(f"{'side':<5} {'at s':>4} {'run':>3} {'rc':>3}  {'rest s':>6} {'force N':>7} {'palm mm':>7} {'after s':>7}  "
           "verdict / note")

@@ -392,13 +392,17 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
                            or any(is_fail_safe(reason) for *_, reason in res.transitions))
     out["fn_true_max"] = float(res.f_n_true.max())
     if math.isfinite(res.t_fault):
-        moving = np.abs(res.qd).max(axis=(1, 2)) >= REST_SPEED
-        after = res.t >= res.t_fault
-        last_moving = np.flatnonzero(moving & after)
-        t_rest = res.t[last_moving[-1]] if last_moving.size else res.t_fault
-        out["stop_time"] = float(t_rest - res.t_fault)
+        out["stop_time"] = stop_time(res.t, res.qd, res.t_fault)
         out["recorded_after_fault"] = float(res.t[-1] - res.t_fault)
     return out
+
+
+def stop_time(t: np.ndarray, qd: np.ndarray, t_fault: float) -> float:
+    """s from ``t_fault`` until every joint speed stays below ``REST_SPEED``: times t (n,), speeds qd (n, ..., 6)
+    rad/s (0 when nothing moves after the fault)."""
+    moving = np.abs(qd).reshape(len(t), -1).max(axis=1) >= REST_SPEED
+    last_moving = np.flatnonzero(moving & (t >= t_fault))
+    return float(t[last_moving[-1]] - t_fault) if last_moving.size else 0.0
 
 
 def hold_plan(scene: Scene, r: np.ndarray, theta: np.ndarray, f_p: float, duration: float = 0.5,

@@ -251,5 +251,4 @@ def plan_from_cdr(data: bytes) -> tuple[Plan, float]:
         fields, samples = cdr.decode_grasp_plan(data)
     except (ValueError, struct.error, UnicodeDecodeError) as exc:
         raise ConfigError("GraspPlan", f"not a complete serialized message ({exc})") from None
-    with gc_paused():
-        return plan_from_fields(fields, samples, Plan.from_dict, SCHEMA), seconds(fields.header.stamp)
+    return plan_from_fields(fields, samples, Plan.from_dict, SCHEMA), seconds(fields.header.stamp)

@@ -27,6 +27,9 @@ halt_time: 0.3                    # s, fail-safe stop (partner or robot fault): 
                                   #   rest in this, as a UR protective stop brakes (stop_time of the fake hardware)
 partner_timeout: 0.02             # s, the other controller silent this long (its 500 Hz commands and its state) is
                                   #   a fault: its arm keeps the last command (20 ms: 0.7 mm slip, 50 ms: 24 mm)
+handback_delay: 0.02              # s, the right controller stops a silent left arm only after partner_timeout + this
+                                  #   (the left one at once): two controllers stalled together must not stop each
+                                  #   other's arms, or the box falls (docs/robustness.md row 13)
 tare_tolerance: 1.0               # N, F/T force at rest after zero_ftsensor farther than this from the expected
                                   #   palm load (0: zeroed at rest) -> tared in software from the rest mean
 rest_limit: 12.0                  # N, ... farther than this -> the pre-squeeze is refused (payload, TCP, sensor)

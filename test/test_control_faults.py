@@ -4,6 +4,7 @@ loop with MuJoCo and the ur10e driver model for the faults of the fault catalogu
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -97,6 +98,64 @@ def test_silent_partner_is_stopped_once(scene, short_plan):
     assert first.stop_partner and not again.stop_partner and first.state == State.STOPPING
 
 
+def test_the_right_controller_stops_a_silent_left_arm_only_after_the_handback_delay(scene, short_plan):
+    """Two controllers stalled together must not stop each other's arms: the left one stops the right arm at
+    once, the right one waits handback_delay longer (following the left palm), so the left one's stop or its
+    messages reach it first."""
+    gains = load_gains()
+    c = AdmittanceController("right", scene, Arm.from_setup(scene.right), gains, short_plan, 0.0,
+                             partner_arm=Arm.from_setup(scene.left))
+    q = _q(short_plan, 0.0)
+    c.step(0.0, q, _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
+    stops = []
+    for k, age in enumerate((0.025, 0.035, 0.039, 0.041, 0.043), start=1):
+        cmd = c.step(k * DT, q, _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING,
+                                                                              partner_age=age))
+        stops.append(cmd.stop_partner)
+        assert cmd.state == State.STOPPING
+    assert gains.partner_timeout + gains.handback_delay == pytest.approx(0.04)
+    assert stops == [False, False, False, True, False], "once, after partner_timeout + handback_delay"
+    assert "its arm is stopped through its driver if it stays silent 20 ms more" in c.reason
+    # stopped by the left controller meanwhile: its own program is not running, and it stops nobody
+    c = AdmittanceController("right", scene, Arm.from_setup(scene.right), gains, short_plan, 0.0,
+                             partner_arm=Arm.from_setup(scene.left))
+    c.step(0.0, q, _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING))
+    c.step(DT, q, _wrench(30.0), _wrench(30.0), DT, peers=Peers(partner_state=State.EXECUTING, partner_age=0.03))
+    cmd = c.step(2 * DT, q, _wrench(30.0), _wrench(30.0), DT,
+                 peers=Peers(program_running=(True, False), partner_state=State.EXECUTING, partner_age=0.05))
+    assert not cmd.stop_partner
+
+
+@pytest.mark.parametrize(("delay", "held"), [(0.02, True), (0.0, False)])
+def test_two_controllers_stalled_together_stop_one_arm_and_hold_the_box(scene, short_plan, delay, held):
+    """Both controllers paused for 25 ms at once (a host that starves both): each then finds the other silent in
+    the same step. With the shipped handback_delay only the left one stops the other arm, the right palm follows
+    ... and the box is held; with none, each stops the other's arm, both brake on their own and the box falls."""
+    gains = dataclasses.replace(load_gains(), handback_delay=delay)
+    res = run_closed_loop(short_plan, scene, gains, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs(["pause:left@0.8+25ms", "pause:right@0.8+25ms"]))
+    calls = [n for n in res.notes if "hand_back_control" in n]
+    m = res.metrics
+    assert m["aborted"] == 1.0
+    if held:
+        assert calls == ["left: called hand_back_control of the right arm at t = 0.826 s"]
+        assert m["palm_mm"] < 5.0 and m["stop_time"] <= 0.5
+        assert res.f_n_true.max() <= short_plan.samples.f_p.max() + 10.0
+    else:
+        assert len(calls) == 2 and m["palm_mm"] > 100.0, "the defect the delay prevents"
+
+
+def test_a_controller_that_stalled_follows_the_grasp_the_palms_have(scene, short_plan):
+    """The left controller stalled for 25 ms (its arm on its last command) while the right one died: following
+    the right palm from the plan's grasp would squeeze or open the box by the drift; from the measured one, the
+    palms keep the box."""
+    res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs(["pause:left@0.8+25ms", "kill:right@0.8"]))
+    m = res.metrics
+    assert m["aborted"] == 1.0 and m["palm_mm"] < 2.0 and m["slip_mm"] < 1.0
+    assert np.abs(res.qd[res.t > res.t_fault + m["stop_time"]]).max() < 0.02
+
+
 def test_frame_fault_names_the_arm_and_the_cause():
     assert frame_fault("left", "left_tool0_controller", wrench_frame("ur10e", "left")) == ""
     assert frame_fault("right", "right_palm", wrench_frame("ideal", "right")) == ""
@@ -129,7 +188,7 @@ def test_tare_fail_is_tared_in_software_and_held(scene, short_plan):
 
 
 @pytest.mark.parametrize("fault", ["protective_stop:left@0.3", "program_stop:right@0.3", "kill:left@0.3",
-                                   "stall:right@0.3+0.1"])
+                                   "stall:right@0.3+0.1", "pause:right@0.3+0.05"])
 def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, short_plan, fault):
     res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
                           faults=FaultSchedule.from_specs([fault]))
@@ -163,3 +222,11 @@ def test_unanswered_readings_count_from_the_first_after_the_partners_last_messag
     for k in range(1, 20):  # a dead controller: its arm's readings keep coming every 2 ms, no message
         u.reading(0.2 + 0.002 * k)
     assert u.age == pytest.approx(0.036)
+    u.answered()
+    u.reading(0.300)  # a reading after its last message, then this process stalls for 48 ms
+    for k in range(24):  # the stall's readings in a burst: the other controller could not answer them yet
+        u.reading(0.348 + 1e-5 * k)
+    assert u.age < 0.001
+    for k in range(1, 15):  # after the stall it stays silent: counted from the burst
+        u.reading(0.348 + 0.002 * k)
+    assert u.age == pytest.approx(0.028)

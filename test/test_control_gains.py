@@ -32,6 +32,7 @@ KEYS = {
     "ft_cutoff": 0.0,
     "halt_time": -0.3,
     "partner_timeout": 0.0,
+    "handback_delay": -0.01,
     "tare_tolerance": 0.0,
     "rest_limit": -1.0,
     "sign_force": 0.0,

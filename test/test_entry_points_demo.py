@@ -126,6 +126,32 @@ def test_demo_kill_fault_kills_one_controller_and_the_run_still_ends(tmp_path):
 
 
 
+def test_demo_pause_fault_stops_both_controllers_together_and_at_most_one_arm_is_stopped(tmp_path):
+    """--fault pause:left@1+30ms --fault pause:right@1+30ms: both controllers SIGSTOPped together and continued
+    together, as a host that starves both. Whatever they then find, they must not stop each other's arms (each
+    arm braking on its own lets the box fall): at most one of them calls the other's hand_back_control, and the
+    box is between the palms at the end."""
+    out = tmp_path / "pause"
+    r = _demo(out, "--realtime", "--processes", "--fault", "pause:left@1+30ms", "--fault", "pause:right@1+30ms")
+    assert r.returncode in (0, 3), r.stdout[-2000:] + r.stderr[-2000:]
+    names = "admittance_left, admittance_right"
+    assert f"pause:left@1+30ms, pause:right@1+30ms: {names} paused (SIGSTOP) at t = " in r.stderr
+    assert f"pause:left@1+30ms, pause:right@1+30ms: {names} continued (SIGCONT) after " in r.stderr
+    calls = [side for side in ("left", "right")
+             if "called" in (out / "logs" / f"admittance_{side}.log").read_text(encoding="utf-8")]
+    assert len(calls) <= 1, calls
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert m["verdict"]["held"] == (r.returncode == 0)
+    assert max(q["slip_mm"] for q in m["palms"].values()) < 5.0, m["palms"]
+
+
+def test_demo_pause_and_kill_need_realtime_processes(tmp_path):
+    for kind in ("kill:left@1", "pause:left@1+30ms"):
+        r = _demo(tmp_path / "x", "--fault", kind)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert f"error: --fault: {kind.split(':')[0]} needs --realtime --processes" in r.stderr, r.stderr
+
+
 def test_demo_across_processes_ends_when_the_simulator_hangs(tmp_path):
     """A simulator that is alive but silent (SIGSTOP once it has the plan, as a hung process) ends the run within
     SILENT_RUN s: one line naming it, exit 2, the recording finalised, every node stopped. Before, the

@@ -22,6 +22,7 @@ from dual_grasp.sim.faults import KINDS, Fault, FaultSchedule, parse_fault, pars
     ("stall:right@0.3+80ms", "stall", "right", 0.3, 0.08),
     ("stall:right@-0.1+1.5", "stall", "right", -0.1, 1.5),
     ("stall:left@1e+0+5ms", "stall", "left", 1.0, 0.005),
+    ("pause:right@1.5+25ms", "pause", "right", 1.5, 0.025),
     ("sign:left", "sign", "left", None, None),
     ("tare_fail:right", "tare_fail", "right", None, None),
     ("frame:left", "frame", "left", None, None),
@@ -63,8 +64,9 @@ def test_every_form(spec, kind, side, t, duration):
     ("stall:left@1+", "DURATION '' is not a time; write it as 0.08, 0.08s or 80ms"),
     ("stall:left@1+80us", "DURATION '80us' is not a time"),
     ("stall:left@1+eighty", "DURATION 'eighty' is not a time"),
-    ("protective_stop:left@1+80ms", "protective_stop does not last and takes no +DURATION (only stall and "
-                                    "stall_wrench do); write 'protective_stop:left@0.5'"),
+    ("protective_stop:left@1+80ms", "protective_stop does not last and takes no +DURATION (only stall, "
+                                    "stall_wrench, pause do); write 'protective_stop:left@0.5'"),
+    ("pause:left@1", "pause needs a +DURATION (0.08, 0.08s or 80ms); write 'pause:left@0.5+80ms'"),
     ("kill:right@1+0.1", "kill does not last"),
 ])
 def test_every_error_form(spec, what):
@@ -110,6 +112,13 @@ def test_schedule_stall_wrench_stops_only_the_wrench():
     assert sch.wrench_stalled("left", 0.25) and not sch.stalled("left", 0.25)
     assert not sch.wrench_stalled("left", 0.19) and not sch.wrench_stalled("left", 0.29)
     assert sch.wrench_stalled("right", 0.25) and sch.stalled("right", 0.25)  # a stall stops the wrench too
+
+
+def test_schedule_pause_stops_only_that_controller():
+    sch = FaultSchedule.from_specs(["pause:left@0.2+25ms"])
+    assert sch.paused("left", 0.2) and sch.paused("left", 0.224) and not sch.paused("left", 0.225 + 1e-9)
+    assert not sch.paused("right", 0.21) and not sch.stalled("left", 0.21) and not sch.wrench_stalled("left", 0.21)
+    assert sch.due("left", -math.inf, 10.0) == ()
 
 
 def test_schedule_one_shot_faults_once_each():

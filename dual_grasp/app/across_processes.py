@@ -26,7 +26,7 @@ from dual_grasp.app.progress import Progress, phase
 from dual_grasp.app.request import PlanRequest, request_msg
 from dual_grasp.errors import DualGraspError
 from dual_grasp.model.scene import SIDES
-from dual_grasp.sim.faults import FaultSchedule
+from dual_grasp.sim.faults import Fault, FaultSchedule
 from dual_grasp.topics import CLOCK_TOPIC, OBJECT_POSE_TOPIC, command_topic, joint_states_topic, state_topic
 
 if TYPE_CHECKING:
@@ -34,6 +34,24 @@ if TYPE_CHECKING:
 
 
 SILENT_RUN = 10.0  # s of wall time without a controller state that end a run (the states come at 100 Hz)
+
+
+def pause(procs: NodeProcesses, faults: list[Fault], t: float) -> None:
+    """``pause`` faults of one duration: SIGSTOP their arms' controllers now (plan time ``t``, s) and SIGCONT them
+    together ``duration`` later, from a timer thread; prints both, with the pause as it was (the timer may fire
+    late on a loaded host). Two of them are two controllers stalled together."""
+    names = [f"admittance_{f.side}" for f in faults]
+    specs = ", ".join(f.spec for f in faults)
+    procs.pause(names)
+    t0 = time.monotonic()
+    print(f"fault {specs}: {', '.join(names)} paused (SIGSTOP) at t = {t:.3f} s", file=sys.stderr)
+
+    def resume() -> None:
+        procs.resume(names)
+        print(f"fault {specs}: {', '.join(names)} continued (SIGCONT) after {1e3 * (time.monotonic() - t0):.1f} ms",
+              file=sys.stderr)
+
+    threading.Timer(faults[0].duration, resume).start()
 
 
 def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
@@ -107,7 +125,9 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         # time stands at the planner's stamping until the plan arrives
         t0, clock0 = time.perf_counter(), time.time() if opts.realtime else t_zero
         interrupted = False
-        kills = [(f.t, f.side) for f in FaultSchedule.from_specs(list(opts.faults)).faults if f.kind == "kill"]
+        faults = FaultSchedule.from_specs(list(opts.faults)).faults
+        kills = [(f.t, f.side) for f in faults if f.kind == "kill"]
+        pauses = [f for f in faults if f.kind == "pause"]
         try:
             asked: list = []  # the re-plan's (future, sim time of the request), once asked
 
@@ -120,6 +140,10 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                     procs.kill(f"admittance_{side}")
                     print(f"fault kill:{side}@{t_kill:g}: admittance_{side} killed (SIGKILL) at t = "
                           f"{clock[0] - t_start:.3f} s", file=sys.stderr)
+                due = [f for f in pauses if clock[0] - t_start >= f.t]
+                for d in dict.fromkeys(f.duration for f in due):
+                    pause(procs, [f for f in due if f.duration == d], clock[0] - t_start)
+                pauses[:] = [f for f in pauses if f not in due]
                 now = time.monotonic()
                 if clock[0] > seen[0]:
                     seen[:] = [clock[0], now]

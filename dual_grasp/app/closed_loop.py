@@ -61,7 +61,7 @@ class ClosedLoopResult:
     contact_wrench : (k, 2, 6) N, N m: wrench each palm exerts on the box, F_0, about the contact centre (truth).
     transitions : the controllers' state changes, (step k, side index, state value, reason) in time order.
     t_fault : s, time of the first scheduled fault (inf: none).
-    notes : the controllers' warnings (software tare), in time order.
+    notes : the controllers' warnings (software tare) and their hand_back_control calls, in time order.
     metrics : dict of the acceptance figures (see :func:`metrics`).
     switched : per side [left, right], the stamps (s after s = 0) of the re-plans its controller switched to.
     refused : (side, why) of every offered re-plan a controller refused.
@@ -158,7 +158,10 @@ def run_closed_loop(
     faults : the fault schedule; every kind acts here: ``stall`` freezes that arm's readings (stamps and
         values), ``stall_wrench`` its wrench alone, ``kill`` stops stepping that arm's controller (its arm keeps
         the last command, the other controller sees it silent and stops that arm through its driver's
-        ``hand_back_control``), ``frame`` gives its wrench the wrong ``frame_id``.
+        ``hand_back_control``), ``pause`` does so for its duration, ``frame`` gives its wrench the wrong
+        ``frame_id``. Each controller hears the other's command of the previous step, and a ``hand_back_control`` is
+        answered after the step that called it, as messages and services take time: two controllers that find
+        each other silent in one step can both call it before either sees the other's.
     truth : the box as it really is (mass, inertia, COM offset e_x/e_y, μ), for the simulator and the
         ground-truth friction ratios (default ``scene``); the box starts with its contact centres where the
         plan puts the palms, so its COM sits where ``truth``'s offsets say.
@@ -249,6 +252,8 @@ def run_closed_loop(
                     arm.dashboard_stop()
                 elif f.kind == "kill":
                     killed.add(side)
+            if faults.paused(side, tk - t_start):
+                t_fault = min(t_fault, tk)
             if faults.stalled(side, tk - t_start):
                 t_fault = min(t_fault, tk)
             else:
@@ -270,6 +275,8 @@ def run_closed_loop(
         if mass_change is not None and tk - t_start >= mass_change.t:
             sim.scale_box_mass(mass_change.factor)
             mass_change = None
+        handed_back = []
+        heard = dict(last), dict(t_last)  # each controller hears the other's command of the step before, not this one's
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
             c = ctrl[side]
@@ -278,22 +285,22 @@ def run_closed_loop(
             stamps = (seen[side][1], seen_wrench["left"][1], seen_wrench["right"][1])
             ages = [tk - ts for ts in stamps]
             waiting = max(ages) > 0.0 and max(ages) <= gains.stale_timeout and c.state != State.ABORTED
-            if side not in killed and not waiting:
+            if side not in killed and not faults.paused(side, tk - t_start) and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
-                partner = last[other]
+                partner = heard[0][other]
                 fresh = tk - seen[other][1] <= gains.stale_timeout
                 peers = Peers(program_running=(arms["left"].program_running, arms["right"].program_running),
                               speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
                               partner_state=None if partner is None else partner.state,
                               partner_reason="" if partner is None else partner.reason,
-                              partner_age=tk - t_last[other], partner_q=seen[other][0] if fresh else None,
+                              partner_age=tk - heard[1][other], partner_q=seen[other][0] if fresh else None,
                               partner_qd=seen[other][2] if fresh else None)
                 cmd = c.step(tk, seen[side][0], seen_wrench["left"][0], seen_wrench["right"][0], dt, stamps, peers)
                 notes.extend(c.notes)
                 c.notes.clear()
                 if cmd.stop_partner:
-                    arms[other].hand_back_control()
+                    handed_back.append(other)
                 arms[side].cmd(tk, cmd.qd)
                 last[side], t_last[side] = cmd, tk
             cmd = last[side]
@@ -304,6 +311,10 @@ def run_closed_loop(
             if side == "left" and cmd.diagnostics is not None:
                 s[k] = cmd.diagnostics.s
                 f_p_est[k] = cmd.diagnostics.f_p_estimated
+        for side in handed_back:
+            arms[side].hand_back_control()
+            notes.append(f"{SIDES[1 - SIDES.index(side)]}: called hand_back_control of the {side} arm at "
+                         f"t = {tk - t_start:.3f} s")
         if sim.supported and tk >= t_start and sim.palms_squeeze():
             sim.release_support()
             T_b = sim.object_pose()

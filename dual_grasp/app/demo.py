@@ -191,9 +191,11 @@ def run_demo(opts: DemoOptions) -> DemoResult:
     change = mass_change(opts)
     fidelity_profile(opts.fidelity, opts.seed)
     faults = FaultSchedule.from_specs(list(opts.faults))
-    if any(f.kind == "kill" for f in faults.faults) and not (opts.processes and opts.realtime):
-        raise ConfigError("--fault", "kill needs --realtime --processes (a controller process of its own to kill; "
-                                     "a lockstep simulator would wait for it forever)")
+    for kind in ("kill", "pause"):
+        if any(f.kind == kind for f in faults.faults) and not (opts.processes and opts.realtime):
+            raise ConfigError("--fault", f"{kind} needs --realtime --processes (a controller process of its own to "
+                                         f"{'kill' if kind == 'kill' else 'stop'}; a lockstep simulator would wait "
+                                         f"for it{' forever' if kind == 'kill' else ''})")
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap",

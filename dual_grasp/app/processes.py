@@ -63,6 +63,12 @@ class NodeProcesses:
             if self.procs[n].poll() is None:
                 self.procs[n].send_signal(signal.SIGSTOP)
 
+    def resume(self, names: list[str]) -> None:
+        """SIGCONT ``names`` (paused by :meth:`pause`)."""
+        for n in names:
+            if self.procs[n].poll() is None:
+                self.procs[n].send_signal(signal.SIGCONT)
+
     def stop(self, names: list[str], timeout: float = 20.0) -> None:
         """SIGINT to ``names`` and wait for them (SIGKILL after ``timeout``); a stopped node is continued to take it."""
         for n in names:

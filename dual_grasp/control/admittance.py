@@ -98,9 +98,10 @@ class Diagnostics:
 class Command:
     """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics.
 
-    ``stop_partner`` is True at the step that found the other controller silent: its arm keeps its last
-    command (a UR forward velocity controller holds it) and must be stopped through its driver
-    (``io_and_status_controller/hand_back_control`` or ``dashboard_client/stop``).
+    ``stop_partner`` is True at the step that found the other controller silent (the right controller:
+    ``handback_delay`` after the fault): its arm keeps its last command (a UR forward velocity controller holds
+    it) and must be stopped through its driver (``io_and_status_controller/hand_back_control`` or
+    ``dashboard_client/stop``).
     """
 
     qd: np.ndarray
@@ -344,10 +345,16 @@ class AdmittanceController:
         if peers is not None:
             if peers.partner_state is None and sup.run is not None:  # none yet: counted from the pre-squeeze start
                 peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
-            fault, silent, follow = peer_fault(self.side, peers, self.gains.partner_timeout)
+            g = self.gains
+            fault, silent, follow = peer_fault(self.side, peers, g.partner_timeout, g.handback_delay)
             if fault:
-                stop_partner = silent and not self._partner_stopped
-                self._partner_stopped |= silent
+                # the left controller stops a silent right arm at once; the right one waits handback_delay longer,
+                # following the left palm meanwhile: had both been stalled together, the left one's stop of the
+                # right arm (or its messages) arrives first, and the two do not stop each other's arms
+                wait = g.handback_delay if self.side == "right" else 0.0
+                stop_partner = (silent and not self._partner_stopped
+                                and not peers.partner_age <= g.partner_timeout + wait)
+                self._partner_stopped |= stop_partner
                 sup.halt(t, fault, follow and self.partner_arm is not None)
                 if not sup.active:
                     return self._zero(t, stop_partner)
@@ -357,9 +364,9 @@ class AdmittanceController:
                 self._follow = (T_o, J_o @ qd_o)
         ref, f_pd = sup.setpoint(t)
         run = sup.run
-        if run is not None and run.follow and self._follow is not None:
-            ref = self._following(ref)
         T_m, J = self.arm.fk_jacobian(q)
+        if run is not None and run.follow and self._follow is not None:
+            ref = self._following(ref, T_m)
         if not sup.check_start(T_m, ref) or not self._check_rest(filtered):
             return self._zero(t, stop_partner)
         # the other palm's orientation is its desired one: this node does not receive the other robot's joints
@@ -389,14 +396,17 @@ class AdmittanceController:
         self._qd_last = qd
         return Command(qd, sup.state, sup.reason, diag, stop_partner)
 
-    def _following(self, ref: PalmSample) -> PalmSample:
-        """The setpoint ``ref`` moved onto the other palm's measured motion: this palm's setpoint held where it
-        was, relative to the other palm, when following began (the grasp is rigid while the box is held; the
-        setpoint does not jump), with the other palm's twist carried over."""
+    def _following(self, ref: PalmSample, T_m: np.ndarray) -> PalmSample:
+        """The setpoint ``ref`` moved onto the other palm's measured motion: this palm's setpoint held, relative to
+        the other palm, where the measured pose ``T_m`` (4, 4) put it when following began (the grasp is rigid while
+        the box is held, and it is the grasp the palms have, not the plan's: after a stall of this controller both
+        palms have drifted off the plan on their last commands, and the plan's grasp would squeeze or open the
+        box), with the other palm's twist carried over."""
         T_o, xi_o = self._follow
         R_o = T_o[:3, :3]
         if self._grasp is None:
-            self._grasp = (R_o.T @ (ref.p - T_o[:3, 3]), R_o.T @ ref.R)
+            p_d, R_d = self.law.desired_at(T_m)
+            self._grasp = (R_o.T @ (p_d - T_o[:3, 3]), R_o.T @ R_d)
         p_rel, R_rel = self._grasp
         arm = R_o @ p_rel
         w = xi_o[3:]

@@ -132,6 +132,9 @@ GAINS: tuple[Gain, ...] = (
          "fail-safe stop: the plan clock (or the last joint command) ramps linearly to rest in this"),
     Gain("partner_timeout", "partner_timeout", "number", 0.02, "s", 0.0, True,
          "the other controller silent (no command, no state) this long during a grasp is a fault"),
+    Gain("handback_delay", "handback_delay", "number", 0.02, "s", 0.0, False,
+         "the right controller stops a silent left arm this much later than partner_timeout, so that two "
+         "controllers stalled together do not stop each other's arms"),
     Gain("tare_tolerance", "tare_tolerance", "number", 1.0, "N", 0.0, True,
          "F/T force at rest farther than this from the expected palm load is tared in software"),
     Gain("rest_limit", "rest_limit", "number", 12.0, "N", 0.0, True,
@@ -172,6 +175,10 @@ class AdmittanceGains:
     ft_cutoff : Hz, corner frequency of the F/T low-pass (:mod:`~dual_grasp.control.filter`).
     halt_time : s, duration of a fail-safe stop (the UR protective stop's ``stop_time``).
     partner_timeout : s, silence of the other controller's state that is a fault.
+    handback_delay : s, the right controller waits this much longer than ``partner_timeout`` before it stops a
+        silent left arm through its driver (the left controller stops a silent right arm at once): when both were
+        stalled together, the left one's stop (or its messages) reaches the right one first, and only one arm is
+        stopped; two arms braking on their own would let the box fall (docs/robustness.md row 13).
     tare_tolerance, rest_limit : N, F/T force at rest off the expected load: tared above the first,
         the start refused above the second.
     sign_force : N, a normal force this far the wrong way during the pre-squeeze is a sign fault.
@@ -195,6 +202,7 @@ class AdmittanceGains:
     ft_cutoff: float = _shipped("ft_cutoff")
     halt_time: float = _shipped("halt_time")
     partner_timeout: float = _shipped("partner_timeout")
+    handback_delay: float = _shipped("handback_delay")
     tare_tolerance: float = _shipped("tare_tolerance")
     rest_limit: float = _shipped("rest_limit")
     sign_force: float = _shipped("sign_force")

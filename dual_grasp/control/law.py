@@ -90,6 +90,13 @@ class AdmittanceLaw:
         q = np.concatenate([[w0 * w1 - v0 @ v1], w0 * v1 + w1 * v0 + _cross(v0, v1)])
         o.Q_cd = q / math.sqrt(q @ q)
 
+    def desired_at(self, T_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The desired pose (p (3,) m, R (3, 3)) whose commanded pose, with the present offsets, is ``T_m`` (4, 4):
+        the inverse of ``r_c = r_d + R_d·Δr_cd``, ``R_c = R_d·R_cd`` (eq 31)."""
+        o = self.offsets
+        R_d = T_m[:3, :3] @ matrix_from_quat(o.Q_cd).T
+        return T_m[:3, 3] - R_d @ o.dr, R_d
+
     def commanded_twist(self, ref: PalmSample, T_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Commanded palm twist with pose feedback, ξ = ξ_c + k_pose·[r_c − r_m; rot(R_c R_mᵀ)].
 

@@ -102,13 +102,20 @@ class Peers:
     partner_qd: np.ndarray | None = None
 
 
+STALL_GAP = 0.01
+"""s between two readings of the other arm (500 Hz: 2 ms) beyond which this process or the drivers stalled."""
+
+
 class Unanswered:
     """How long the other controller has left its arm's readings unanswered, on the clock of their arrival here.
 
     It steps on each joint state of its arm, so readings of its arm that keep coming without a message of its
     own are its silence. Counted from the first reading after its last message, not from that message: after
     a stall of the drivers (or of this process) the readings come back in a burst that the other controller
-    has had no time to answer yet (a 96 ms stall made a live controller look 48 ms silent).
+    has had no time to answer yet (a 96 ms stall made a live controller look 48 ms silent). For the same
+    reason the count starts again after ``STALL_GAP`` without readings: that time is this process's stall (or
+    the drivers'), not the other controller's silence (a 48 ms pause of this process, right after a reading,
+    made a live controller look 47 ms silent, and this one stopped its arm).
     """
 
     def __init__(self) -> None:
@@ -121,9 +128,9 @@ class Unanswered:
 
     def reading(self, t: float) -> None:
         """A joint state of the other arm arrived at ``t`` (s, steady clock)."""
-        self.last_reading = t
-        if math.isnan(self.first_reading):
+        if math.isnan(self.first_reading) or (t - self.last_reading > STALL_GAP and math.isfinite(self.first_reading)):
             self.first_reading = t
+        self.last_reading = t
 
     @property
     def age(self) -> float:
@@ -133,7 +140,7 @@ class Unanswered:
         return d if d >= 0 else 0.0
 
 
-def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bool, bool]:
+def peer_fault(side: str, peers: Peers, partner_timeout: float, handback_delay: float = 0.0) -> tuple[str, bool, bool]:
     """Why the grasp must halt because of the robots or the other controller ("" if it need not).
 
     Parameters
@@ -141,6 +148,8 @@ def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bo
     side : this controller's arm.
     peers : what it knows of the robots and the other controller.
     partner_timeout : s, the other controller's silence that is a fault.
+    handback_delay : s, how much longer the right controller waits before it stops a silent left arm (the reason
+        says so; :class:`~dual_grasp.control.gains.AdmittanceGains`).
 
     Returns
     -------
@@ -159,7 +168,8 @@ def peer_fault(side: str, peers: Peers, partner_timeout: float) -> tuple[str, bo
     if not peers.partner_age <= partner_timeout:
         silent = "no state received" if math.isinf(peers.partner_age) else \
             f"silent for {peers.partner_age * 1e3:.0f} ms (limit {partner_timeout * 1e3:.0f} ms)"
-        return f"{other} controller {silent}: its arm is stopped through its driver", True, True
+        later = f" if it stays silent {handback_delay * 1e3:.0f} ms more" if side == "right" and handback_delay else ""
+        return f"{other} controller {silent}: its arm is stopped through its driver{later}", True, True
     if peers.partner_state == State.ABORTED:
         return f"{other} controller aborted ({peers.partner_reason})", False, True
     if is_fail_safe(peers.partner_reason):

@@ -4,17 +4,22 @@ Grammar (one fault per string, the flag repeatable)::
 
     KIND:SIDE[@T][+DURATION]
 
-- KIND: ``protective_stop``, ``program_stop``, ``stall``, ``stall_wrench``, ``kill`` (timed: need ``@T``), ``sign``,
+- KIND: ``protective_stop``, ``program_stop``, ``stall``, ``stall_wrench``, ``kill``, ``pause`` (timed: need ``@T``),
+  ``sign``,
   ``tare_fail``, ``frame`` (act from the start: take no ``@T``).
 - SIDE: ``left`` or ``right``.
 - T: s of plan time (s = 0 at the plan's stamp; negative = during the pre-squeeze), e.g. ``@0.5``, ``@-0.2``.
-- DURATION: only ``stall`` and ``stall_wrench`` last, and need it: ``+0.08`` (s), ``+0.08s`` or ``+80ms``; > 0.
+- DURATION: only ``stall``, ``stall_wrench`` and ``pause`` last, and need it: ``+0.08`` (s), ``+0.08s`` or ``+80ms``;
+  > 0.
 
 What each kind does: ``protective_stop`` — the arm's protective stop at T; ``program_stop`` — the
 external-control program stops at T (as ``dashboard_client/stop``); ``stall`` — that arm's joint-state
 and wrench streams stop for DURATION from T; ``stall_wrench`` — only its wrench stream does (an F/T
 broadcaster that stops while the joint states go on); ``kill`` — the demo SIGKILLs that arm's controller at T
-(``--processes`` mode; the ROS-free closed loop stops stepping it); ``sign`` — the arm's wrench reading
+(``--processes`` mode; the ROS-free closed loop stops stepping it); ``pause`` — that arm's controller does nothing
+for DURATION from T, its arm keeping the last command, as when the host starves its process (the demo SIGSTOPs
+and then SIGCONTs it, ``--realtime --processes``; the closed loop does not step it); two overlapping pauses, one
+per arm, are two controllers stalled together; ``sign`` — the arm's wrench reading
 has its sign flipped from the start; ``tare_fail`` — ``zero_ftsensor`` answers success=false and leaves
 the bias; ``frame`` — the arm's wrench carries the ``frame_id`` of a driver before 3.8.0
 (``<side>_tool0``), as a wrong driver or TCP set-up would.
@@ -32,9 +37,9 @@ from dual_grasp.model.scene import SIDES
 
 __all__ = ["KINDS", "Fault", "FaultSchedule", "parse_fault", "parse_faults"]
 
-TIMED: tuple[str, ...] = ("protective_stop", "program_stop", "stall", "stall_wrench", "kill")
+TIMED: tuple[str, ...] = ("protective_stop", "program_stop", "stall", "stall_wrench", "kill", "pause")
 FROM_START: tuple[str, ...] = ("sign", "tare_fail", "frame")
-LASTING: tuple[str, ...] = ("stall", "stall_wrench")
+LASTING: tuple[str, ...] = ("stall", "stall_wrench", "pause")
 KINDS: tuple[str, ...] = TIMED + FROM_START
 
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
@@ -121,7 +126,7 @@ def parse_fault(spec: str) -> Fault:
         if not (math.isfinite(duration) and duration > 0):
             raise bad(f"DURATION must be > 0, got {d_text!r}; write e.g. '{_example(kind)}'")
     elif d_text is not None:
-        raise bad(f"{kind} does not last and takes no +DURATION (only {' and '.join(LASTING)} do); "
+        raise bad(f"{kind} does not last and takes no +DURATION (only {', '.join(LASTING)} do); "
                   f"write '{_example(kind)}'")
     return Fault(kind=kind, side=side, t=t, duration=duration, spec=text)
 
@@ -171,6 +176,10 @@ class FaultSchedule:
     def wrench_stalled(self, side: str, s: float) -> bool:
         """True while that arm's wrench stream is stalled at plan time ``s`` (s): ``stall`` or ``stall_wrench``."""
         return self.stalled(side, s) or any(f.active(s) for f in self._of(side, "stall_wrench"))
+
+    def paused(self, side: str, s: float) -> bool:
+        """True while that arm's controller is paused at plan time ``s`` (s)."""
+        return any(f.active(s) for f in self._of(side, "pause"))
 
     def due(self, side: str, s_prev: float, s: float) -> tuple[Fault, ...]:
         """The one-shot faults of that arm (protective_stop, program_stop, kill) with s_prev < T <= s.

@@ -6,10 +6,12 @@ the fault until both arms' joint speeds stay below 0.02 rad/s, the worst true no
 against fp_max + 10 N, the palm-to-box motion beyond that of the same run without a fault (the pads'
 deflection), the true contact slip, how long the run goes on after the fault, the exit code ``dual-grasp
 simulate`` would give (0 held, 3 not held: every fault must end a run with 3 unless the controllers recover
-it, as the software tare does for ``tare_fail``) and the controllers' first fault reason.
+it, as the software tare does for ``tare_fail``), the controllers' first fault reason and who stopped whose arm
+through its driver (``hand_back_control``). ``pause`` runs on either arm and on both together (25 ms: each
+controller then finds the other silent in the same step; only one arm may be stopped).
 
 Run: ``.venv/bin/python benchmarks/fault_bench.py [--motion 6d1] [--seed 0] [--kinds protective_stop ...]``
-(about 5 s per run here; 31 runs).
+(about 5 s per run here; 32 runs and one without a fault).
 """
 
 from __future__ import annotations
@@ -24,21 +26,31 @@ import numpy as np
 from dual_grasp.app.closed_loop import run_closed_loop
 from dual_grasp.control.admittance import State
 from dual_grasp.model.path import motion_path
-from dual_grasp.model.scene import load_scene
+from dual_grasp.model.scene import SIDES, load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
 from dual_grasp.sim.driver import fidelity_profile
 from dual_grasp.sim.faults import FROM_START, KINDS, LASTING, FaultSchedule
 
-STALL = 0.1  # s, duration of a stall fault
+STALL = 0.1  # s, duration of a stall (stall, stall_wrench, pause) of one arm
+BOTH = 0.025  # s, duration of the pause of both controllers together (each then finds the other silent)
 
 
-def _specs(kind: str, side: str, t_e: float) -> list[tuple[str, str]]:
-    """(when, fault string) of a kind on a side: timed kinds early (0.5 s into the motion) and late (1 s before
-    its end); the others from the start."""
+def _specs(kind: str, side: str, t_e: float) -> list[tuple[str, list[str]]]:
+    """(when, fault strings) of a kind on a side: timed kinds early (0.5 s into the motion) and late (1 s before
+    its end); the others from the start. Side ``both`` (``pause`` only): both controllers paused together for
+    ``BOTH`` s."""
     if kind in FROM_START:
-        return [("start", f"{kind}:{side}")]
-    dur = f"+{STALL:g}" if kind in LASTING else ""
-    return [(when, f"{kind}:{side}@{t:.2f}{dur}") for when, t in (("early", 0.5), ("late", t_e - 1.0))]
+        return [("start", [f"{kind}:{side}"])]
+    sides, dur = (SIDES, BOTH) if side == "both" else ((side,), STALL)
+    lasts = f"+{dur:g}" if kind in LASTING else ""
+    return [(when, [f"{kind}:{sd}@{t:.2f}{lasts}" for sd in sides])
+            for when, t in (("early", 0.5), ("late", t_e - 1.0))]
+
+
+def _handbacks(res) -> str:
+    """Who stopped whose arm through its driver (hand_back_control), if anyone."""
+    calls = [n.split(" at t = ")[0] for n in res.notes if "hand_back_control" in n]
+    return f"[{'; '.join(calls)}] " if calls else ""
 
 
 def _reason(res) -> str:
@@ -79,11 +91,11 @@ def main() -> None:
     print(f"{'fault':<16} {'side':<5} {'when':<5}  {'stop s':>6} {'max f_N':>7} {'palm+ mm':>8} {'slip mm':>7} "
           f"{'after s':>7}  exit  reason")
     for kind in args.kinds:
-        for side in ("left", "right"):
-            for when, spec in _specs(kind, side, plan.t_e):
+        for side in ("left", "right", "both") if kind == "pause" else SIDES:
+            for when, specs in _specs(kind, side, plan.t_e):
                 t0 = time.perf_counter()
                 res = run_closed_loop(plan, scene, hold_time=1.0, profile=profile,
-                                      faults=FaultSchedule.from_specs([spec]))
+                                      faults=FaultSchedule.from_specs(specs))
                 m = res.metrics
                 held = not m["aborted"] and m["slip_mm"] <= 2.0 and m["inside_cone"]
                 stop = m.get("stop_time", float("nan"))
@@ -91,7 +103,7 @@ def main() -> None:
                 print(f"{kind:<16} {side:<5} {when:<5}  {stop:6.3f} {m['fn_true_max']:7.1f} "
                       f"{m['palm_mm'] - base['palm_mm']:+8.2f} {m['slip_mm']:7.2f} {after:7.2f}  "
                       f"{0 if held else 3:>4}  {_reason(res)[:110]}{_refusal(res) if kind in FROM_START else ''}  "
-                      f"({time.perf_counter() - t0:.1f} s)", flush=True)
+                      f"{_handbacks(res)}({time.perf_counter() - t0:.1f} s)", flush=True)
 
 
 if __name__ == "__main__":

@@ -341,6 +341,13 @@ def test_row5_silence_watchdog_halts_a_joint_state_triggered_controller_and_hold
             while time.monotonic() < end:
                 rig.executor.spin_once(timeout_sec=0.001)
         assert any(any(c) for c in commands), "the controller moved the arm while fed"
+        # this process descheduled for 0.5 s (as by a SIGSTOP), its readings 0.3 s old when it runs again: the first
+        # tick after the stall does not judge, and the next counts the silence from then, not from the readings
+        node, now = rig.ctrl, time.monotonic()
+        node._t_watch, node._rx = now - 0.5, dict.fromkeys(node._rx, now - 0.3)
+        node._on_watchdog()
+        node._on_watchdog()
+        assert rig.ctrl.ctrl.state == State.EXECUTING, "its own stall is not the streams' silence"
         # moving: the fail-safe halt, blind; then at rest with the box held, zero velocity until the readings return
         _spin_until(rig.executor, lambda: rig.states[-1].reason.startswith("holding blind: "), 10.0)
         assert any(m.reason.startswith("halt: ") for m in rig.states), "the halt came first"

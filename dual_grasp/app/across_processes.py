@@ -135,14 +135,18 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                 bar.update(clock[0], phase(clock[0], t_start, plan.t_e))
                 if replan is not None and not asked and clock[0] - t_start >= replan[0].t:
                     asked.append((client.call_async(request_msg(replan[1])), clock[0]))
-                for t_kill, side in [k for k in kills if clock[0] - t_start >= k[0]]:
+                # kill and pause (realtime only) on the wall clock, which the stamps are: the newest controller
+                # state this normal-priority process has taken may be 0.7 s old while the realtime nodes starve it
+                t_now = time.time() - t_start
+                for t_kill, side in [k for k in kills if t_now >= k[0]]:
                     kills.remove((t_kill, side))
+                    t_now = time.time() - t_start
                     procs.kill(f"admittance_{side}")
                     print(f"fault kill:{side}@{t_kill:g}: admittance_{side} killed (SIGKILL) at t = "
-                          f"{clock[0] - t_start:.3f} s", file=sys.stderr)
-                due = [f for f in pauses if clock[0] - t_start >= f.t]
+                          f"{t_now:.3f} s", file=sys.stderr)
+                due = [f for f in pauses if t_now >= f.t]
                 for d in dict.fromkeys(f.duration for f in due):
-                    pause(procs, [f for f in due if f.duration == d], clock[0] - t_start)
+                    pause(procs, [f for f in due if f.duration == d], time.time() - t_start)
                 pauses[:] = [f for f in pauses if f not in due]
                 now = time.monotonic()
                 if clock[0] > seen[0]:

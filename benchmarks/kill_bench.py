@@ -42,6 +42,7 @@ from dual_grasp.analysis.run import load_run  # noqa: E402
 from dual_grasp.app.closed_loop import REST_SPEED, stop_time  # noqa: E402
 from dual_grasp.model.scene import load_scene  # noqa: E402
 
+STOPPED = re.compile(r"controller silent: called \S+ to stop its arm")  # admittance_node, on hand_back_control
 KILLED = re.compile(r"(?:killed \(SIGKILL\)|paused \(SIGSTOP\)) at t = ([\d.]+) s")
 
 
@@ -53,7 +54,7 @@ def run(motion: str, side: str, at: float, out: Path, pause: float | None = None
            *[a for f in faults for a in ("--fault", f)], "--out", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     row: dict = {"side": side, "at": at, "rc": proc.returncode,
-                 "stopped": sum("called" in log.read_text(encoding="utf-8")
+                 "stopped": sum(bool(STOPPED.search(log.read_text(encoding="utf-8")))
                                 for log in (out / "logs").glob("admittance_*.log"))}
     killed = KILLED.search(proc.stderr)
     metrics = out / "metrics.json"

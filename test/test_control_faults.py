@@ -188,7 +188,7 @@ def test_tare_fail_is_tared_in_software_and_held(scene, short_plan):
 
 
 @pytest.mark.parametrize("fault", ["protective_stop:left@0.3", "program_stop:right@0.3", "kill:left@0.3",
-                                   "stall:right@0.3+0.1", "pause:right@0.3+0.05"])
+                                   "stall:right@0.3+0.1", "pause:right@0.3+0.05", "kill:left@-0.2"])
 def test_robot_and_partner_faults_stop_both_arms_within_half_a_second(scene, short_plan, fault):
     res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
                           faults=FaultSchedule.from_specs([fault]))
@@ -226,7 +226,10 @@ def test_unanswered_readings_count_from_the_first_after_the_partners_last_messag
     u.reading(0.300)  # a reading after its last message, then this process stalls for 48 ms
     for k in range(24):  # the stall's readings in a burst: the other controller could not answer them yet
         u.reading(0.348 + 1e-5 * k)
-    assert u.age < 0.001
+    assert u.age < 0.003, "the stall counts as one reading period"
     for k in range(1, 15):  # after the stall it stays silent: counted from the burst
         u.reading(0.348 + 0.002 * k)
-    assert u.age == pytest.approx(0.028)
+    assert u.age == pytest.approx(0.030)
+    for k in range(1, 6):  # stalls of this process every 12 ms do not hide a dead controller: 2 ms counted each
+        u.reading(0.376 + 0.012 * k)
+    assert u.age == pytest.approx(0.040)

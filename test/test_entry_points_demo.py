@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -138,7 +139,8 @@ def test_demo_pause_fault_stops_both_controllers_together_and_at_most_one_arm_is
     assert f"pause:left@1+30ms, pause:right@1+30ms: {names} paused (SIGSTOP) at t = " in r.stderr
     assert f"pause:left@1+30ms, pause:right@1+30ms: {names} continued (SIGCONT) after " in r.stderr
     calls = [side for side in ("left", "right")
-             if "called" in (out / "logs" / f"admittance_{side}.log").read_text(encoding="utf-8")]
+             if re.search(r"controller silent: called \S+ to stop its arm",
+                          (out / "logs" / f"admittance_{side}.log").read_text(encoding="utf-8"))]
     assert len(calls) <= 1, calls
     m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert m["verdict"]["held"] == (r.returncode == 0)

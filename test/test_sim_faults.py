@@ -65,7 +65,7 @@ def test_every_form(spec, kind, side, t, duration):
     ("stall:left@1+80us", "DURATION '80us' is not a time"),
     ("stall:left@1+eighty", "DURATION 'eighty' is not a time"),
     ("protective_stop:left@1+80ms", "protective_stop does not last and takes no +DURATION (only stall, "
-                                    "stall_wrench, pause do); write 'protective_stop:left@0.5'"),
+                                    "stall_wrench and pause do); write 'protective_stop:left@0.5'"),
     ("pause:left@1", "pause needs a +DURATION (0.08, 0.08s or 80ms); write 'pause:left@0.5+80ms'"),
     ("kill:right@1+0.1", "kill does not last"),
 ])
@@ -85,7 +85,7 @@ def test_not_a_string():
 
 def test_every_kind_has_a_form():
     written = {"protective_stop:left@0", "program_stop:left@0", "stall:left@0+1", "stall_wrench:left@0+1",
-               "kill:left@0", "sign:left", "tare_fail:left", "frame:left"}
+               "kill:left@0", "pause:left@0+1", "sign:left", "tare_fail:left", "frame:left"}
     assert {parse_fault(s).kind for s in written} == set(KINDS)
 
 

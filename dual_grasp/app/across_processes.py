@@ -36,10 +36,11 @@ if TYPE_CHECKING:
 SILENT_RUN = 10.0  # s of wall time without a controller state that end a run (the states come at 100 Hz)
 
 
-def pause(procs: NodeProcesses, faults: list[Fault], t: float) -> None:
+def pause(procs: NodeProcesses, faults: list[Fault], t: float) -> threading.Timer:
     """``pause`` faults of one duration: SIGSTOP their arms' controllers now (plan time ``t``, s) and SIGCONT them
     together ``duration`` later, from a timer thread; prints both, with the pause as it was (the timer may fire
-    late on a loaded host). Two of them are two controllers stalled together."""
+    late on a loaded host). Two of them are two controllers stalled together. Returns the timer, for the run's
+    end to cancel (it must not continue controllers that the end froze)."""
     names = [f"admittance_{f.side}" for f in faults]
     specs = ", ".join(f.spec for f in faults)
     procs.pause(names)
@@ -51,7 +52,10 @@ def pause(procs: NodeProcesses, faults: list[Fault], t: float) -> None:
         print(f"fault {specs}: {', '.join(names)} continued (SIGCONT) after {1e3 * (time.monotonic() - t0):.1f} ms",
               file=sys.stderr)
 
-    threading.Timer(faults[0].duration, resume).start()
+    timer = threading.Timer(faults[0].duration, resume)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_delay: float,
@@ -128,6 +132,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         faults = FaultSchedule.from_specs(list(opts.faults)).faults
         kills = [(f.t, f.side) for f in faults if f.kind == "kill"]
         pauses = [f for f in faults if f.kind == "pause"]
+        timers: list[threading.Timer] = []  # the pauses' SIGCONTs
         try:
             asked: list = []  # the re-plan's (future, sim time of the request), once asked
 
@@ -146,7 +151,7 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
                           f"{t_now:.3f} s", file=sys.stderr)
                 due = [f for f in pauses if t_now >= f.t]
                 for d in dict.fromkeys(f.duration for f in due):
-                    pause(procs, [f for f in due if f.duration == d], time.time() - t_start)
+                    timers.append(pause(procs, [f for f in due if f.duration == d], time.time() - t_start))
                 pauses[:] = [f for f in pauses if f not in due]
                 now = time.monotonic()
                 if clock[0] > seen[0]:
@@ -162,6 +167,8 @@ def run_processes(opts: DemoOptions, params: FsPath, req: PlanRequest, start_del
         except DemoInterrupted:
             interrupted = True
         bar.done()
+        for timer in timers:  # a pause still running ends with the run: its SIGCONT would undo the freeze below
+            timer.cancel()
         res.exec_wall = time.perf_counter() - t0
         res.sim_time = clock[0] - clock0
         if interrupted:  # controllers off, then zero velocity to both arms, recorded

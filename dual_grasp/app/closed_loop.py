@@ -300,7 +300,7 @@ def run_closed_loop(
                 notes.extend(c.notes)
                 c.notes.clear()
                 if cmd.stop_partner:
-                    handed_back.append(other)
+                    handed_back.append((side, other))
                 arms[side].cmd(tk, cmd.qd)
                 last[side], t_last[side] = cmd, tk
             cmd = last[side]
@@ -311,10 +311,9 @@ def run_closed_loop(
             if side == "left" and cmd.diagnostics is not None:
                 s[k] = cmd.diagnostics.s
                 f_p_est[k] = cmd.diagnostics.f_p_estimated
-        for side in handed_back:
+        for caller, side in handed_back:
             arms[side].hand_back_control()
-            notes.append(f"{SIDES[1 - SIDES.index(side)]}: called hand_back_control of the {side} arm at "
-                         f"t = {tk - t_start:.3f} s")
+            notes.append(f"{caller}: called hand_back_control of the {side} arm at t = {tk - t_start:.3f} s")
         if sim.supported and tk >= t_start and sim.palms_squeeze():
             sim.release_support()
             T_b = sim.object_pose()

@@ -98,10 +98,10 @@ class Diagnostics:
 class Command:
     """Output of a step: joint velocities (6,) rad/s, the state, why it last changed, diagnostics.
 
-    ``stop_partner`` is True at the step that found the other controller silent (the right controller:
-    ``handback_delay`` after the fault): its arm keeps its last command (a UR forward velocity controller holds
-    it) and must be stopped through its driver (``io_and_status_controller/hand_back_control`` or
-    ``dashboard_client/stop``).
+    ``stop_partner`` is True at the step that found the other controller silent for ``partner_timeout`` (the right
+    controller: ``partner_timeout + handback_delay``; :meth:`AdmittanceController._stop_partner`): its arm keeps its
+    last command (a UR forward velocity controller holds it) and must be stopped through its driver
+    (``io_and_status_controller/hand_back_control`` or ``dashboard_client/stop``).
     """
 
     qd: np.ndarray
@@ -160,7 +160,8 @@ class AdmittanceController:
         self._t_lost = math.inf  # s, since when (a pre-squeeze pauses for at most halt_time)
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
-        self._partner_stopped = False
+        self._partner_silent = False  # the other controller was found silent during this grasp
+        self._partner_stopped = False  # and its arm stopped through its driver
         self._judge_rest = True
         self.notes: list[str] = []  # warnings for the caller to log (software tare), oldest first
         if plan is not None:
@@ -209,6 +210,7 @@ class AdmittanceController:
         self._follow = None
         self._grasp = None
         self._qd_last = np.zeros(6)
+        self._partner_silent = False
         self._partner_stopped = False
 
     def offer_plan(self, plan: Plan, t_switch: float, t: float) -> str:
@@ -328,12 +330,16 @@ class AdmittanceController:
         if sup.state == State.IDLE and sup.run is not None:
             for side in SIDES:
                 self._rest[side].add(t, readings[side])
+        if peers is not None and peers.partner_state is None and sup.run is not None:
+            # no state of the other controller yet: its silence is counted from the pre-squeeze start
+            peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
+        stop_partner = self._stop_partner(peers)  # a stop found earlier and deferred, due whatever this step does
         if not sup.active:
-            return self._zero(t)
+            return self._zero(t, stop_partner)
         fault = input_fault(t, q, wrench_left, wrench_right, stamps, self.gains.stale_timeout)
         if fault:
             self.lose_inputs(t, fault)
-            return self._zero(t)
+            return self._zero(t, stop_partner)
         if self._blind and sup.state == State.HOLDING and sup.reason.startswith(HOLD_BLIND):
             sup.reason = f"holding, the squeeze regulated again: the inputs are back ({self._lost})"
             self.notes.append(f"{self.side}: {sup.reason}")
@@ -341,20 +347,12 @@ class AdmittanceController:
             sup.reason = f"pre-squeeze resumed: the inputs are back ({self._lost})"
             self.notes.append(f"{self.side}: {sup.reason}")
         self._blind = False
-        stop_partner = False
         if peers is not None:
-            if peers.partner_state is None and sup.run is not None:  # none yet: counted from the pre-squeeze start
-                peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
             g = self.gains
             fault, silent, follow = peer_fault(self.side, peers, g.partner_timeout, g.handback_delay)
             if fault:
-                # the left controller stops a silent right arm at once; the right one waits handback_delay longer,
-                # following the left palm meanwhile: had both been stalled together, the left one's stop of the
-                # right arm (or its messages) arrives first, and the two do not stop each other's arms
-                wait = g.handback_delay if self.side == "right" else 0.0
-                stop_partner = (silent and not self._partner_stopped
-                                and not peers.partner_age <= g.partner_timeout + wait)
-                self._partner_stopped |= stop_partner
+                self._partner_silent |= silent
+                stop_partner = stop_partner or self._stop_partner(peers)
                 sup.halt(t, fault, follow and self.partner_arm is not None)
                 if not sup.active:
                     return self._zero(t, stop_partner)
@@ -395,6 +393,23 @@ class AdmittanceController:
                            friction_ratio=ratio, slip_detected=slip)
         self._qd_last = qd
         return Command(qd, sup.state, sup.reason, diag, stop_partner)
+
+    def _stop_partner(self, peers: Peers | None) -> bool:
+        """True at the one step that stops the other arm through its driver: its controller was found silent during
+        a grasp and still is ``partner_timeout`` after its last message, plus ``handback_delay`` for the right
+        controller (the left one stops at once), while this arm's program runs.
+
+        Had both controllers been stalled together, the left one's stop of the right arm (or its messages) reaches
+        the right one within the delay, and the two do not stop each other's arms. Judged on every step, active or
+        not: a controller that aborts within the delay (in the pre-squeeze a halt is an abort) still stops the
+        other arm, which keeps its last command."""
+        if peers is None or not self._partner_silent or self._partner_stopped:
+            return False
+        g = self.gains
+        _, silent, _ = peer_fault(self.side, peers, g.partner_timeout)
+        wait = g.handback_delay if self.side == "right" else 0.0
+        self._partner_stopped = silent and not peers.partner_age <= g.partner_timeout + wait
+        return self._partner_stopped
 
     def _following(self, ref: PalmSample, T_m: np.ndarray) -> PalmSample:
         """The setpoint ``ref`` moved onto the other palm's measured motion: this palm's setpoint held, relative to

@@ -102,8 +102,10 @@ class Peers:
     partner_qd: np.ndarray | None = None
 
 
+READING_PERIOD = 0.002
+"""s between two joint states of a UR driver (500 Hz)."""
 STALL_GAP = 0.01
-"""s between two readings of the other arm (500 Hz: 2 ms) beyond which this process or the drivers stalled."""
+"""s between two readings of the other arm beyond which this process or the drivers stalled."""
 
 
 class Unanswered:
@@ -113,9 +115,10 @@ class Unanswered:
     own are its silence. Counted from the first reading after its last message, not from that message: after
     a stall of the drivers (or of this process) the readings come back in a burst that the other controller
     has had no time to answer yet (a 96 ms stall made a live controller look 48 ms silent). For the same
-    reason the count starts again after ``STALL_GAP`` without readings: that time is this process's stall (or
-    the drivers'), not the other controller's silence (a 48 ms pause of this process, right after a reading,
-    made a live controller look 47 ms silent, and this one stopped its arm).
+    reason a gap of more than ``STALL_GAP`` between two readings counts as one reading period: that time is this
+    process's stall (or the drivers'), not the other controller's silence (a 48 ms pause of this process, right
+    after a reading, made a live controller look 47 ms silent, and this one stopped its arm). Silence before and
+    after such gaps still adds up, so a dead controller is found however often this process stalls.
     """
 
     def __init__(self) -> None:
@@ -128,8 +131,10 @@ class Unanswered:
 
     def reading(self, t: float) -> None:
         """A joint state of the other arm arrived at ``t`` (s, steady clock)."""
-        if math.isnan(self.first_reading) or (t - self.last_reading > STALL_GAP and math.isfinite(self.first_reading)):
+        if math.isnan(self.first_reading):
             self.first_reading = t
+        elif math.isfinite(self.first_reading) and t - self.last_reading > STALL_GAP:  # -inf: never spoke
+            self.first_reading += t - self.last_reading - READING_PERIOD  # the gap counts as one reading period
         self.last_reading = t
 
     @property
@@ -431,7 +436,7 @@ class Supervisor:
         stop brakes the other arm, along the plan's path and with its squeeze; then HOLDING at rest. Outside
         EXECUTING/STOPPING: in the pre-squeeze (the box on its support) it aborts at once; HOLDING and RELEASING
         are at rest and go on. A halt in progress is not restarted, but it turns to following the other palm
-        (``follow``: the controller then tracks the other palm's measured pose in the plan's grasp) once asked.
+        (``follow``: the controller then tracks the other palm's measured pose in the grasp the palms have) once asked.
         """
         run = self.run
         if run is not None and follow and self.state in (State.STOPPING, State.HOLDING) and not run.follow:

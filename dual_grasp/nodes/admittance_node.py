@@ -165,7 +165,6 @@ class AdmittanceNode(Node):
         self._t_last, self._wall_last = -math.inf, -math.inf  # the last step's time and its steady time (s)
         self._rx = {"joint state": -math.inf, "left wrench": -math.inf, "right wrench": -math.inf}  # steady s
         self._t_watch = -math.inf
-        self._t_resumed = -math.inf  # steady s of the first on-time watchdog tick after this process stalled
         self._pending: tuple[Plan, float] | None = None  # a received plan and its start (s), not yet judged
         self._switches = 0  # re-plans switched to in this run, as logged
         self.refused: list[str] = []  # why each re-plan was refused, oldest first
@@ -371,14 +370,16 @@ class AdmittanceNode(Node):
         """trigger joint_states: a stream silent for ``stale_timeout`` while active -> the fail-safe halt, blind
         until the stream returns (``AdmittanceController.lose_inputs``; not moving: ABORTED, zero velocity).
 
-        Judged only when the previous tick was on time (≤ 2 periods ago), and silence counted from then at the
-        earliest: right after this process was descheduled the readings are waiting in the queue, not missing, and
-        the executor may take a backlog of one stream before the next (a 30 ms pause of this process read as its
-        own wrench silent for 35 ms and started a blind halt, 72 N)."""
+        Judged only when the previous tick was on time (≤ 2 periods ago), and a late tick's delay left out of every
+        stream's silence: right after this process was descheduled the readings are waiting in the queue, not
+        missing, and the executor may take a backlog of one stream before the next (a 30 ms pause of this process
+        read as its own wrench silent for 35 ms and started a blind halt, 72 N). Silence around such stalls still
+        adds up, so a dead stream is found however often this process stalls."""
         now = time.monotonic()
-        on_time = now - self._t_watch <= 2 * WATCHDOG_PERIOD
-        if not on_time:
-            self._t_resumed = now
+        late = now - self._t_watch - WATCHDOG_PERIOD
+        on_time = late <= WATCHDOG_PERIOD
+        if not on_time and math.isfinite(late):
+            self._rx = {name: t_rx + late for name, t_rx in self._rx.items()}
         self._t_watch = now
         # on the readings' clock: the last step's time + the steady time since (a step has run whenever the
         # controller is active or braking, so both are finite)
@@ -389,7 +390,7 @@ class AdmittanceNode(Node):
         if not on_time or not self.ctrl.active:
             return
         name, t_rx = min(self._rx.items(), key=lambda kv: kv[1])
-        silence = now - max(t_rx, self._t_resumed)
+        silence = now - t_rx
         limit = self.ctrl.gains.stale_timeout
         if silence > limit:
             self.ctrl.lose_inputs(t, f"{name} silent for {silence * 1e3:.1f} ms (limit {limit * 1e3:.0f} ms)")

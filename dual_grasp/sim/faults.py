@@ -16,7 +16,7 @@ What each kind does: ``protective_stop`` — the arm's protective stop at T; ``p
 external-control program stops at T (as ``dashboard_client/stop``); ``stall`` — that arm's joint-state
 and wrench streams stop for DURATION from T; ``stall_wrench`` — only its wrench stream does (an F/T
 broadcaster that stops while the joint states go on); ``kill`` — the demo SIGKILLs that arm's controller at T
-(``--processes`` mode; the ROS-free closed loop stops stepping it); ``pause`` — that arm's controller does nothing
+(``--realtime --processes``; the ROS-free closed loop stops stepping it); ``pause`` — that arm's controller does nothing
 for DURATION from T, its arm keeping the last command, as when the host starves its process (the demo SIGSTOPs
 and then SIGCONTs it, ``--realtime --processes``; the closed loop does not step it); two overlapping pauses, one
 per arm, are two controllers stalled together; ``sign`` — the arm's wrench reading
@@ -126,7 +126,7 @@ def parse_fault(spec: str) -> Fault:
         if not (math.isfinite(duration) and duration > 0):
             raise bad(f"DURATION must be > 0, got {d_text!r}; write e.g. '{_example(kind)}'")
     elif d_text is not None:
-        raise bad(f"{kind} does not last and takes no +DURATION (only {', '.join(LASTING)} do); "
+        raise bad(f"{kind} does not last and takes no +DURATION (only {', '.join(LASTING[:-1])} and {LASTING[-1]} do); "
                   f"write '{_example(kind)}'")
     return Fault(kind=kind, side=side, t=t, duration=duration, spec=text)
 

@@ -276,7 +276,8 @@ def run_closed_loop(
             sim.scale_box_mass(mass_change.factor)
             mass_change = None
         handed_back = []
-        heard = dict(last), dict(t_last)  # each controller hears the other's command of the step before, not this one's
+        # each controller hears the other's command of the step before, not this one's
+        heard, heard_at = dict(last), dict(t_last)
         for j, side in enumerate(SIDES):
             other = SIDES[1 - j]
             c = ctrl[side]
@@ -288,13 +289,13 @@ def run_closed_loop(
             if side not in killed and not faults.paused(side, tk - t_start) and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
-                partner = heard[0][other]
+                partner = heard[other]
                 fresh = tk - seen[other][1] <= gains.stale_timeout
                 peers = Peers(program_running=(arms["left"].program_running, arms["right"].program_running),
                               speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
                               partner_state=None if partner is None else partner.state,
                               partner_reason="" if partner is None else partner.reason,
-                              partner_age=tk - heard[1][other], partner_q=seen[other][0] if fresh else None,
+                              partner_age=tk - heard_at[other], partner_q=seen[other][0] if fresh else None,
                               partner_qd=seen[other][2] if fresh else None)
                 cmd = c.step(tk, seen[side][0], seen_wrench["left"][0], seen_wrench["right"][0], dt, stamps, peers)
                 notes.extend(c.notes)

@@ -48,7 +48,6 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING
 
 import yaml
 
@@ -71,8 +70,12 @@ from dual_grasp.sim.driver import fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
 from dual_grasp.sim.simulator import MassChange
 
-if TYPE_CHECKING:
-    pass
+PROCESS_FAULTS = {
+    "kill": "a controller process of its own to kill; a lockstep simulator would wait for it forever",
+    "pause": "a controller process of its own to stop; a lockstep simulator would wait for it",
+}
+"""Faults that act on a controller's process, and why they need ``--realtime --processes``."""
+
 
 def ros_environment() -> None:
     """DDS on loopback and a random domain unless the user chose them (before ``rclpy.init``)."""
@@ -191,11 +194,9 @@ def run_demo(opts: DemoOptions) -> DemoResult:
     change = mass_change(opts)
     fidelity_profile(opts.fidelity, opts.seed)
     faults = FaultSchedule.from_specs(list(opts.faults))
-    for kind in ("kill", "pause"):
+    for kind, why in PROCESS_FAULTS.items():
         if any(f.kind == kind for f in faults.faults) and not (opts.processes and opts.realtime):
-            raise ConfigError("--fault", f"{kind} needs --realtime --processes (a controller process of its own to "
-                                         f"{'kill' if kind == 'kill' else 'stop'}; a lockstep simulator would wait "
-                                         f"for it{' forever' if kind == 'kill' else ''})")
+            raise ConfigError("--fault", f"{kind} needs --realtime --processes ({why})")
     ros_environment()
     opts.out.mkdir(parents=True, exist_ok=True)
     res = DemoResult(out=opts.out, plan_file=opts.out / "plan.json", bag=opts.out / "run.mcap",

@@ -351,8 +351,9 @@ class AdmittanceController:
             g = self.gains
             fault, silent, follow = peer_fault(self.side, peers, g.partner_timeout, g.handback_delay)
             if fault:
-                self._partner_silent |= silent
-                stop_partner = stop_partner or self._stop_partner(peers)
+                if silent and not self._partner_silent:  # found now (a deferred stop was judged above)
+                    self._partner_silent = True
+                    stop_partner = self._stop_partner(peers)
                 sup.halt(t, fault, follow and self.partner_arm is not None)
                 if not sup.active:
                     return self._zero(t, stop_partner)

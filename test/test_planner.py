@@ -326,7 +326,10 @@ def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     assert screened.joints.sum() < 0.6 * full.joints.sum()
     a, b = full.solve(guess), screened.solve(guess)
     assert a.success and b.success
-    assert b.objective == pytest.approx(a.objective, rel=1e-6)
+    # two IPOPT runs of this nonconvex problem with different row sets stop within its KKT tolerance, which leaves
+    # their objectives up to ~1e-5 apart on some CPUs (7.5e-6 on an AMD EPYC VM, < 1e-6 elsewhere); a binding
+    # row left out would lower the objective by far more, and missing_joints would name it
+    assert b.objective == pytest.approx(a.objective, rel=1e-5)
     assert screened.missing_joints(b) is None
     # with no joint rows at all the optimum runs over the limits, and the check says where
     bare = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, joints=np.zeros_like(full.joints))

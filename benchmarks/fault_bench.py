@@ -7,8 +7,8 @@ against fp_max + 10 N, the palm-to-box motion beyond that of the same run withou
 deflection), the true contact slip, how long the run goes on after the fault, the exit code ``dual-grasp
 simulate`` would give (0 held, 3 not held: every fault must end a run with 3 unless the controllers recover
 it, as the software tare does for ``tare_fail``), the controllers' first fault reason and who stopped whose arm
-through its driver (``hand_back_control``). ``pause`` runs on either arm and on both together (25 ms: each
-controller then finds the other silent in the same step; only one arm may be stopped).
+through its driver (``hand_back_control``). ``pause`` runs on either arm and on both together (25 ms: neither
+controller may take the common stall for the other's silence, and at most one arm may be stopped).
 
 Run: ``.venv/bin/python benchmarks/fault_bench.py [--motion 6d1] [--seed 0] [--kinds protective_stop ...]``
 (about 5 s per run here; 32 runs and one without a fault).
@@ -32,7 +32,7 @@ from dual_grasp.sim.driver import fidelity_profile
 from dual_grasp.sim.faults import FROM_START, KINDS, LASTING, FaultSchedule
 
 STALL = 0.1  # s, duration of a stall (stall, stall_wrench, pause) of one arm
-BOTH = 0.025  # s, duration of the pause of both controllers together (each then finds the other silent)
+BOTH = 0.025  # s, duration of the pause of both controllers together (a host that starves both)
 
 
 def _specs(kind: str, side: str, t_e: float) -> list[tuple[str, list[str]]]:

@@ -160,7 +160,7 @@ def test_lost_inputs_while_moving_halt_blind_until_they_return(scene, gains, sho
             qq[2] = np.nan
         return qq, wl, stamps
 
-    tau = c.supervisor.run.tau
+    tau = c.supervisor.run.tau + t  # the plan time at the halt, 10 ms after the last step (not the last step's)
     qq, wl, stamps = lost(t)
     cmd = c.step(t, qq, wl, ZERO, DT, stamps=stamps)
     assert cmd.state == State.STOPPING and cmd.reason.startswith("halt: ") and cmd.diagnostics is None

@@ -74,19 +74,45 @@ def test_halt_ramps_the_plan_clock_to_rest_and_holds_the_squeeze(scene, short_pl
         s = cmd.diagnostics.s
         t += DT
     tau0 = c.supervisor.run.tau
+    # the right arm's program stopped; the right controller, alive, halts too and says so at its next step
     bad = Peers(program_running=(True, False), partner_state=State.EXECUTING)
+    heard = dataclasses.replace(bad, partner_state=State.STOPPING)
     taus, states = [], []
     while t < 0.4 + gains.halt_time + 0.1:
-        cmd = c.step(t, _q(short_plan, s), _wrench(30.0), _wrench(30.0), DT, peers=bad)
+        cmd = c.step(t, _q(short_plan, s), _wrench(30.0), _wrench(30.0), DT, peers=heard if states else bad)
         s = cmd.diagnostics.s
         taus.append(c.supervisor.run.tau)
         states.append(cmd.state)
         t += DT
     assert states[0] == State.STOPPING and c.reason.startswith("halted: right robot program not running")
     assert states[-1] == State.HOLDING
-    # τ runs on by ∫λ = halt_time / 2 and no further: no catch-up
-    assert taus[-1] - tau0 == pytest.approx(gains.halt_time / 2, abs=2 * DT)
+    # τ runs on by the step the other controller takes to hear of the halt, then by ∫λ = halt_time / 2 and no
+    # further: no catch-up
+    assert taus[-1] - tau0 == pytest.approx(DT + gains.halt_time / 2, abs=2 * DT)
     assert cmd.diagnostics.f_p_desired == pytest.approx(c.ref.at(taus[-1]).f_p)
+
+
+@pytest.mark.parametrize("partner", ["unsupervised", "heard", "never heard"])
+def test_a_halt_brakes_once_the_other_controller_has_heard_of_it(scene, short_plan, partner):
+    """The plan clock slows only when the other controller is no longer EXECUTING (it heard of the halt and halts
+    too) or partner_timeout after the halt (it is silent): an arm braking alone would drag the box along the other
+    palm, which goes on along the plan or on its last command. Not supervised: at once."""
+    gains = load_gains()
+    c = AdmittanceController("left", scene, Arm.from_setup(scene.left), gains, short_plan, 0.0)
+    running = None if partner == "unsupervised" else Peers(partner_state=State.EXECUTING)
+    t = 0.0
+    while t < 0.4:
+        c.step(t, _q(short_plan, 0.0), _wrench(30.0), _wrench(30.0), DT, peers=running)
+        t += DT
+    later = Peers(partner_state=State.STOPPING if partner == "heard" else State.EXECUTING)
+    t_halt, k = t, 0
+    while c.supervisor.run.t_brake == math.inf and k < 100:  # this arm's joint state stale: a blind halt
+        c.step(t, _q(short_plan, 0.0), _wrench(30.0), _wrench(30.0), DT, stamps=(t - 0.03, t, t),
+               peers=None if running is None else (later if k else running))
+        t, k = t + DT, k + 1
+    assert c.state == State.STOPPING
+    waited = {"unsupervised": 0.0, "heard": DT, "never heard": gains.partner_timeout}[partner]
+    assert c.supervisor.run.t_brake - t_halt == pytest.approx(waited, abs=DT / 2)
 
 
 def test_silent_partner_is_stopped_once(scene, short_plan):
@@ -126,23 +152,31 @@ def test_the_right_controller_stops_a_silent_left_arm_only_after_the_handback_de
     assert not cmd.stop_partner
 
 
-@pytest.mark.parametrize(("delay", "held"), [(0.02, True), (0.0, False)])
-def test_two_controllers_stalled_together_stop_one_arm_and_hold_the_box(scene, short_plan, delay, held):
-    """Both controllers paused for 25 ms at once (a host that starves both): each then finds the other silent in
-    the same step. With the shipped handback_delay only the left one stops the other arm, the right palm follows
-    ... and the box is held; with none, each stops the other's arm, both brake on their own and the box falls."""
-    gains = dataclasses.replace(load_gains(), handback_delay=delay)
-    res = run_closed_loop(short_plan, scene, gains, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
-                          faults=FaultSchedule.from_specs(["pause:left@0.8+25ms", "pause:right@0.8+25ms"]))
-    calls = [n for n in res.notes if "hand_back_control" in n]
+@pytest.mark.parametrize("pause", ["25ms", "60ms"])
+def test_two_controllers_stalled_together_go_on_and_hold_the_box(scene, short_plan, pause):
+    """Both controllers paused at once (a host that starves both; their arms on their last commands): neither
+    takes its own stall for the other's silence (the other arm's readings reach neither meanwhile, as in
+    admittance_node's count), so neither stops the other's arm, the plan goes on and the box is held. Before that
+    count was modelled here, each stopped the other's arm after a 60 ms pause and the box fell 0.58 m."""
+    res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs([f"pause:left@0.8+{pause}", f"pause:right@0.8+{pause}"]))
     m = res.metrics
-    assert m["aborted"] == 1.0
-    if held:
-        assert calls == ["left: called hand_back_control of the right arm at t = 0.826 s"]
-        assert m["palm_mm"] < 5.0 and m["stop_time"] <= 0.5
-        assert res.f_n_true.max() <= short_plan.samples.f_p.max() + 10.0
-    else:
-        assert len(calls) == 2 and m["palm_mm"] > 100.0, "the defect the delay prevents"
+    assert [n for n in res.notes if "hand_back_control" in n] == []
+    assert m["aborted"] == 0.0 and m["palm_mm"] < 5.0 and m["slip_mm"] < 2.0
+
+
+@pytest.mark.parametrize(("stall", "pause"), [("stall_wrench:left", "right"), ("stall_wrench:right", "left"),
+                                               ("stall:left", "right")])
+def test_a_blind_halt_while_the_other_controller_stalls_holds_the_box(scene, short_plan, stall, pause):
+    """A stream of one arm stops (both controllers halt blind) while the other controller is paused for 50 ms, its
+    arm on its last command: the halting one brakes only once the other has heard of it, or finds it silent,
+    stops its arm through its driver and follows it. Braking alone at once, along the plan, dragged the box
+    16-40 mm along the other palm (6d1)."""
+    res = run_closed_loop(short_plan, scene, hold_time=0.5, profile=fidelity_profile("ur10e", 0),
+                          faults=FaultSchedule.from_specs([f"{stall}@0.8+0.1", f"pause:{pause}@0.821+50ms"]))
+    m = res.metrics
+    assert m["aborted"] == 1.0 and m["palm_mm"] < 5.0 and m["stop_time"] <= 0.5
+    assert res.f_n_true.max() <= short_plan.samples.f_p.max() + 10.0
 
 
 def test_a_controller_that_stalled_follows_the_grasp_the_palms_have(scene, short_plan):

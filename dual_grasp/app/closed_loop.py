@@ -20,7 +20,7 @@ import numpy as np
 from dual_grasp.control.admittance import AdmittanceController, Command, Peers, State
 from dual_grasp.control.filter import LowPass
 from dual_grasp.control.gains import AdmittanceGains, load_gains
-from dual_grasp.control.supervisor import is_fail_safe
+from dual_grasp.control.supervisor import Unanswered, is_fail_safe
 from dual_grasp.model.friction import FRICTION_MODELS, cone_ratio, sliding_weights, torsional_mu
 from dual_grasp.model.grasp import contact_forces
 from dual_grasp.model.kinematics import UR10E_DH, Arm
@@ -234,6 +234,10 @@ def run_closed_loop(
     seen_wrench = {side: (measured[side], 0.0) for side in SIDES}  # wrench, stamp
     last: dict[str, Command | None] = dict.fromkeys(SIDES)
     t_last = dict.fromkeys(SIDES, 0.0)
+    # as admittance_node: the other controller's silence against its arm's readings as they arrive at this one (a
+    # controller stalled itself receives nothing meanwhile, and its stall is not the other's silence)
+    unanswered = {side: Unanswered() for side in SIDES}
+    answered_at = dict.fromkeys(SIDES, -math.inf)
     killed: set[str] = set()
     t_fault = math.inf
     for k in range(steps):
@@ -286,6 +290,12 @@ def run_closed_loop(
             stamps = (seen[side][1], seen_wrench["left"][1], seen_wrench["right"][1])
             ages = [tk - ts for ts in stamps]
             waiting = max(ages) > 0.0 and max(ages) <= gains.stale_timeout and c.state != State.ABORTED
+            if side not in killed and not faults.paused(side, tk - t_start):
+                if heard[other] is not None and heard_at[other] > answered_at[side]:
+                    unanswered[side].answered()
+                    answered_at[side] = heard_at[other]
+                if not faults.stalled(other, tk - t_start):
+                    unanswered[side].reading(tk)
             if side not in killed and not faults.paused(side, tk - t_start) and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
@@ -295,7 +305,7 @@ def run_closed_loop(
                               speed_scaling=(arms["left"].speed_scaling, arms["right"].speed_scaling),
                               partner_state=None if partner is None else partner.state,
                               partner_reason="" if partner is None else partner.reason,
-                              partner_age=tk - heard_at[other], partner_q=seen[other][0] if fresh else None,
+                              partner_age=unanswered[side].age, partner_q=seen[other][0] if fresh else None,
                               partner_qd=seen[other][2] if fresh else None)
                 cmd = c.step(tk, seen[side][0], seen_wrench["left"][0], seen_wrench["right"][0], dt, stamps, peers)
                 notes.extend(c.notes)

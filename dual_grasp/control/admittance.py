@@ -159,6 +159,7 @@ class AdmittanceController:
         self._lost = ""  # why they were lost
         self._t_lost = math.inf  # s, since when (a pre-squeeze pauses for at most halt_time)
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
+        self._q_seen: np.ndarray | None = None  # (6,) rad, this arm's newest fresh joint angles
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_silent = False  # the other controller was found silent during this grasp
         self._partner_stopped = False  # and its arm stopped through its driver
@@ -333,12 +334,26 @@ class AdmittanceController:
         if peers is not None and peers.partner_state is None and sup.run is not None:
             # no state of the other controller yet: its silence is counted from the pre-squeeze start
             peers = dataclasses.replace(peers, partner_age=min(peers.partner_age, t - sup.run.t_presqueeze))
+        if peers is not None and stamps is not None:
+            # the other controller steps only on fresh wrenches of both arms, as this one does: while one is late it
+            # is silent by design, for at most stale_timeout, after which it halts blind and is heard again
+            late = min(max(t - stamps[1], t - stamps[2], 0.0), self.gains.stale_timeout)
+            peers = dataclasses.replace(peers, partner_age=max(peers.partner_age - late, 0.0))
         stop_partner = self._stop_partner(peers)  # a stop found earlier and deferred, due whatever this step does
         if not sup.active:
             return self._zero(t, stop_partner)
         fault = input_fault(t, q, wrench_left, wrench_right, stamps, self.gains.stale_timeout)
+        q_fresh = stamps is None or t - stamps[0] <= self.gains.stale_timeout
+        if q_fresh and np.all(np.isfinite(q)):
+            self._q_seen = np.array(q, dtype=float)
+        elif self._q_seen is not None:  # dead reckoning on this arm's own commands while its joint state is late
+            self._q_seen = self._q_seen + self._qd_last * dt
         if fault:
             self.lose_inputs(t, fault)
+            if peers is not None and sup.halting:
+                # a blind halt still watches the other controller: stalled, its arm runs on on its last command
+                stop_partner = self._supervise_peers(t, peers) or stop_partner
+            self._brake_when_heard(t, peers)
             return self._zero(t, stop_partner)
         if self._blind and sup.state == State.HOLDING and sup.reason.startswith(HOLD_BLIND):
             sup.reason = f"holding, the squeeze regulated again: the inputs are back ({self._lost})"
@@ -348,19 +363,10 @@ class AdmittanceController:
             self.notes.append(f"{self.side}: {sup.reason}")
         self._blind = False
         if peers is not None:
-            g = self.gains
-            fault, silent, follow = peer_fault(self.side, peers, g.partner_timeout, g.handback_delay)
-            if fault:
-                if silent and not self._partner_silent:  # found now (a deferred stop was judged above)
-                    self._partner_silent = True
-                    stop_partner = self._stop_partner(peers)
-                sup.halt(t, fault, follow and self.partner_arm is not None)
-                if not sup.active:
-                    return self._zero(t, stop_partner)
-            if peers.partner_q is not None and self.partner_arm is not None:
-                T_o, J_o = self.partner_arm.fk_jacobian(peers.partner_q)
-                qd_o = np.zeros(6) if peers.partner_qd is None else peers.partner_qd
-                self._follow = (T_o, J_o @ qd_o)
+            stop_partner = self._supervise_peers(t, peers) or stop_partner
+            if not sup.active:
+                return self._zero(t, stop_partner)
+        self._brake_when_heard(t, peers)
         ref, f_pd = sup.setpoint(t)
         run = sup.run
         T_m, J = self.arm.fk_jacobian(q)
@@ -394,6 +400,35 @@ class AdmittanceController:
                            friction_ratio=ratio, slip_detected=slip)
         self._qd_last = qd
         return Command(qd, sup.state, sup.reason, diag, stop_partner)
+
+    def _supervise_peers(self, t: float, peers: Peers) -> bool:
+        """Halt on a fault of the robots or of the other controller (:func:`peer_fault`), following the other palm
+        where its arm is not moved along the plan, and take the other palm's newest pose and twist for that. True
+        when the other arm is to be stopped through its driver now (found silent at this step)."""
+        g = self.gains
+        fault, silent, follow = peer_fault(self.side, peers, g.partner_timeout, g.handback_delay)
+        stop_partner = False
+        if fault:
+            if silent and not self._partner_silent:  # found now (a deferred stop was judged at the step's start)
+                self._partner_silent = True
+                stop_partner = self._stop_partner(peers)
+            self.supervisor.halt(t, fault, follow and self.partner_arm is not None)
+        if peers.partner_q is not None and self.partner_arm is not None:
+            T_o, J_o = self.partner_arm.fk_jacobian(peers.partner_q)
+            qd_o = np.zeros(6) if peers.partner_qd is None else peers.partner_qd
+            self._follow = (T_o, J_o @ qd_o)
+        return stop_partner
+
+    def _brake_when_heard(self, t: float, peers: Peers | None) -> None:
+        """Brake a halt in progress once the other controller has heard of it: its state is no longer EXECUTING
+        (it halts too, in the same step or the next, or it is stopped or aborted), or ``partner_timeout`` has
+        passed since the halt was decided (then it is silent, and this palm follows its arm); at once when not
+        supervised. Both plan clocks then slow within a step of each other."""
+        run = self.supervisor.run
+        if not self.supervisor.halting or run is None or run.t_brake < math.inf:
+            return
+        if peers is None or peers.partner_state != State.EXECUTING or t - run.t_halt >= self.gains.partner_timeout:
+            self.supervisor.brake(t)
 
     def _stop_partner(self, peers: Peers | None) -> bool:
         """True at the one step that stops the other arm through its driver: its controller was found silent during
@@ -429,6 +464,17 @@ class AdmittanceController:
         z = np.zeros(3)
         return dataclasses.replace(ref, p=T_o[:3, 3] + arm, R=R_o @ R_rel, v=xi_o[:3] + np.cross(w, arm), w=w,
                                    a=z, wd=z, R_other=R_o)
+
+    def _blind_follow(self) -> np.ndarray:
+        """(6,) rad/s: this palm moved rigidly with the other palm's measured twist, at this arm's newest fresh
+        joint angles: the feedforward of following without this arm's own inputs (a blind halt whose other arm is
+        not moved along the plan, :meth:`_zero`)."""
+        T_o, xi_o = self._follow
+        T_m, J = self.arm.fk_jacobian(self._q_seen)
+        w = xi_o[3:]
+        xi = np.concatenate([xi_o[:3] + np.cross(w, T_m[:3, 3] - T_o[:3, 3]), w])
+        qd = joint_velocities(J, xi, self._qd_max)
+        return qd if np.all(np.isfinite(qd)) else np.zeros(6)
 
     def _check_rest(self, filtered: dict[str, np.ndarray]) -> bool:
         """At the first pre-squeeze step: each sensor's mean reading at rest against the expected palm load (0,
@@ -476,8 +522,11 @@ class AdmittanceController:
         run = sup.run
         if self._blind and sup.halting and run is not None:
             sup.setpoint(t)  # the halt's plan clock runs on (and ends HOLDING at rest)
-            lam = max(0.0, 1.0 - (t - run.t_halt) / self.gains.halt_time)
-            qd = run.ref.qd[run.ref.index(run.tau)] * lam
+            if run.follow and self._follow is not None and self._q_seen is not None:
+                qd = self._blind_follow()
+            else:
+                lam = min(max(0.0, 1.0 - (t - run.t_brake) / self.gains.halt_time), 1.0)
+                qd = run.ref.qd[run.ref.index(run.tau)] * lam
         elif self._brake is not None and run is not None:
             t0, tau0 = self._brake
             T = self.gains.halt_time

@@ -274,7 +274,9 @@ class Run:
     t_release, f_release : release started at t_release from f_pd = f_release (N).
     f_last : N, the last desired internal force.
     t_crush, f_safe : crushing was detected at t_crush; the squeeze eases to f_safe (N).
-    t_halt, tau_halt, halt_reason : a fail-safe stop started at t_halt from plan time tau_halt, and why.
+    t_halt, halt_reason : a fail-safe stop was decided at t_halt, and why.
+    t_brake, tau_halt : its plan clock slows from t_brake on (inf: the plan runs on until the other controller has
+        heard of the stop, :meth:`Supervisor.brake`), from plan time tau_halt.
     follow : the fail-safe stop follows the other palm's measured motion (it is not moved along the plan).
     path : the plan's path (``Plan.path``): a re-plan must follow the same one.
     """
@@ -296,6 +298,7 @@ class Run:
     t_crush: float = math.inf
     f_safe: float = 0.0
     t_halt: float = math.inf
+    t_brake: float = math.inf
     tau_halt: float = 0.0
     halt_reason: str = ""
     follow: bool = False
@@ -447,10 +450,33 @@ class Supervisor:
             self.abort(f"{reason}; stopped at s = {run.ref.at(run.tau).s:.3f}")
             return
         run.t_halt = t
-        run.tau_halt = run.tau
+        run.t_brake = math.inf
+        run.tau_halt = self._tau_at(t)  # not run.tau: a controller stalled until now computed it before its stall
         run.halt_reason = reason
         run.follow = follow
         self._set(State.STOPPING, HALT + reason)
+
+    def brake(self, t: float) -> None:
+        """Start slowing the plan clock of the halt in progress at time t (s), if it has not yet started.
+
+        A halt is decided at once but brakes only when the other controller has heard of it (the caller judges
+        that): until then the other arm goes on along the plan, or on its last command if its controller is
+        stalled, and one arm braking alone would drag the box along the other palm (a 50 ms stall of the other
+        controller: 17-40 mm of slip)."""
+        run = self.run
+        if self.halting and run is not None and run.t_brake == math.inf:
+            run.tau_halt += t - run.t_halt
+            run.t_brake = t
+
+    def _tau_at(self, t: float) -> float:
+        """Plan time at t (s) of the motion in progress: the plan's own clock, or that of a controlled stop."""
+        run = self.run
+        assert run is not None
+        if self.state == State.STOPPING and run.stop is not None:
+            return run.ref.tau_of_s(run.s_stop + run.stop.at(t - run.t_stop)[0])
+        if self.state == State.EXECUTING:
+            return min(t - run.t_start, run.ref.t_e)
+        return run.tau
 
     # ----------------------------------------------------------------- per step
     def update(self, t: float) -> None:
@@ -484,9 +510,10 @@ class Supervisor:
             smp = ref.at(0.0).at_rest()
             f_pd = smoothstep((t - run.t_presqueeze) / g.squeeze_ramp_time) * smp.f_p
         elif self.halting:
-            u = min(t - run.t_halt, g.halt_time)
+            u = min(max(t - run.t_brake, 0.0), g.halt_time) if run.t_brake < math.inf else 0.0
             lam = 1.0 - u / g.halt_time
-            run.tau = min(run.tau_halt + u - 0.5 * u * u / g.halt_time, ref.t_e)
+            tau = run.tau_halt + (t - run.t_halt if run.t_brake == math.inf else u - 0.5 * u * u / g.halt_time)
+            run.tau = min(tau, ref.t_e)
             smp = ref.at(run.tau).time_scaled(lam, -1.0 / g.halt_time if lam > 0.0 else 0.0)
             f_pd = smp.f_p
             if lam <= 0.0:

@@ -144,7 +144,11 @@ def test_demo_pause_fault_stops_both_controllers_together_and_at_most_one_arm_is
     assert len(calls) <= 1, calls
     m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
     assert m["verdict"]["held"] == (r.returncode == 0)
-    assert max(q["slip_mm"] for q in m["palms"].values()) < 5.0, m["palms"]
+    said = [line for side in ("left", "right")
+            for line in (out / "logs" / f"admittance_{side}.log").read_text(encoding="utf-8").splitlines()
+            if line.startswith(("[WARN]", "[ERROR]")) or "STOPPING" in line or "HOLDING" in line]
+    slips = {side: round(q["slip_mm"], 2) for side, q in m["palms"].items()}
+    assert max(slips.values()) < 5.0, f"{slips}; {m['verdict']['text']}; the controllers said:\n" + "\n".join(said)
 
 
 def test_demo_pause_and_kill_need_realtime_processes(tmp_path):

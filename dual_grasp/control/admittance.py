@@ -159,7 +159,7 @@ class AdmittanceController:
         self._lost = ""  # why they were lost
         self._t_lost = math.inf  # s, since when (a pre-squeeze pauses for at most halt_time)
         self._follow: tuple[np.ndarray, np.ndarray] | None = None  # the other palm's newest (4, 4) pose, (6,) twist
-        self._q_seen: np.ndarray | None = None  # (6,) rad, this arm's newest fresh joint angles
+        self._q_seen: np.ndarray | None = None  # (6,) rad, this arm's joint angles: newest fresh, or dead-reckoned
         self._grasp: tuple[np.ndarray, np.ndarray] | None = None  # this palm's setpoint in the other palm's frame
         self._partner_silent = False  # the other controller was found silent during this grasp
         self._partner_stopped = False  # and its arm stopped through its driver
@@ -466,9 +466,9 @@ class AdmittanceController:
                                    a=z, wd=z, R_other=R_o)
 
     def _blind_follow(self) -> np.ndarray:
-        """(6,) rad/s: this palm moved rigidly with the other palm's measured twist, at this arm's newest fresh
-        joint angles: the feedforward of following without this arm's own inputs (a blind halt whose other arm is
-        not moved along the plan, :meth:`_zero`)."""
+        """(6,) rad/s: this palm moved rigidly with the other palm's measured twist, at this arm's newest joint
+        angles (dead-reckoned on its own commands while its joint state is late): the feedforward of following
+        without this arm's own inputs (a blind halt whose other arm is not moved along the plan, :meth:`_zero`)."""
         T_o, xi_o = self._follow
         T_m, J = self.arm.fk_jacobian(self._q_seen)
         w = xi_o[3:]

@@ -55,6 +55,8 @@ def test_lowpass_noise_and_delay():
     (Peers(partner_state=State.ABORTED, partner_reason="x"), "right controller aborted (x)", True),
     (Peers(partner_state=State.STOPPING, partner_reason=HALT + "y"), "right controller halting (y)", False),
     (Peers(partner_age=0.03), "right controller silent for 30 ms", True),
+    # a dead controller at reduced speed: its arm runs on, and must be stopped through its driver
+    (Peers(speed_scaling=(1.0, 0.5), partner_age=0.03), "right controller silent for 30 ms", True),
 ])
 def test_peer_faults_name_the_arm_and_say_whom_to_follow(peers, words, follow):
     reason, silent, follows = peer_fault("left", peers, 0.02)

@@ -164,17 +164,20 @@ def peer_fault(side: str, peers: Peers, partner_timeout: float, handback_delay: 
     aborted): this arm then follows the other palm's measured motion instead of the plan.
     """
     other = "right" if side == "left" else "left"
-    for arm, running, scale in zip(("left", "right"), peers.program_running, peers.speed_scaling, strict=True):
+    for arm, running in zip(("left", "right"), peers.program_running, strict=True):
         if not running:
             return (f"{arm} robot program not running (protective stop, dashboard stop or hand_back_control)",
                     False, arm == other)
-        if not scale >= 1.0 - 1e-6:
-            return f"{arm} speed scaling {scale * 100:.0f} % < 100 % (set the speed slider to 100 %)", False, False
+    # silence before speed scaling: a dead controller's arm runs on its last command at any scaling, and must be
+    # stopped through its driver (a scaling fault first would halt this arm and leave the other running)
     if not peers.partner_age <= partner_timeout:
         silent = "no state received" if math.isinf(peers.partner_age) else \
             f"silent for {peers.partner_age * 1e3:.0f} ms (limit {partner_timeout * 1e3:.0f} ms)"
         later = f" if it stays silent {handback_delay * 1e3:.0f} ms more" if side == "right" and handback_delay else ""
         return f"{other} controller {silent}: its arm is stopped through its driver{later}", True, True
+    for arm, scale in zip(("left", "right"), peers.speed_scaling, strict=True):
+        if not scale >= 1.0 - 1e-6:
+            return f"{arm} speed scaling {scale * 100:.0f} % < 100 % (set the speed slider to 100 %)", False, False
     if peers.partner_state == State.ABORTED:
         return f"{other} controller aborted ({peers.partner_reason})", False, True
     if is_fail_safe(peers.partner_reason):

@@ -472,12 +472,13 @@ class Supervisor:
             run.t_brake = t
 
     def _tau_at(self, t: float) -> float:
-        """Plan time at t (s) of the motion in progress: the plan's own clock, or that of a controlled stop."""
+        """Plan time at t (s) of the motion in progress: that of a controlled stop, else the plan's own clock (as
+        :meth:`setpoint` sets it)."""
         run = self.run
         assert run is not None
         if self.state == State.STOPPING and run.stop is not None:
             return run.ref.tau_of_s(run.s_stop + run.stop.at(t - run.t_stop)[0])
-        if self.state == State.EXECUTING:
+        if self.state in (State.EXECUTING, State.STOPPING):  # STOPPING without a stop: the plan's own
             return min(t - run.t_start, run.ref.t_e)
         return run.tau
 

@@ -290,13 +290,14 @@ def run_closed_loop(
             stamps = (seen[side][1], seen_wrench["left"][1], seen_wrench["right"][1])
             ages = [tk - ts for ts in stamps]
             waiting = max(ages) > 0.0 and max(ages) <= gains.stale_timeout and c.state != State.ABORTED
-            if side not in killed and not faults.paused(side, tk - t_start):
+            listening = side not in killed and not faults.paused(side, tk - t_start)
+            if listening:
                 if heard[other] is not None and heard_at[other] > answered_at[side]:
                     unanswered[side].answered()
                     answered_at[side] = heard_at[other]
                 if not faults.stalled(other, tk - t_start):
                     unanswered[side].reading(tk)
-            if side not in killed and not faults.paused(side, tk - t_start) and not waiting:
+            if listening and not waiting:
                 for sd in SIDES:
                     c.check_frame(sd, arms[sd].frame_id, frames[sd], tk)
                 partner = heard[other]

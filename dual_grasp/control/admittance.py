@@ -425,10 +425,10 @@ class AdmittanceController:
         passed since the halt was decided (then it is silent, and this palm follows its arm); at once when not
         supervised. Both plan clocks then slow within a step of each other."""
         run = self.supervisor.run
-        if not self.supervisor.halting or run is None or run.t_brake < math.inf:
+        if not self.supervisor.halting or run is None:
             return
         if peers is None or peers.partner_state != State.EXECUTING or t - run.t_halt >= self.gains.partner_timeout:
-            self.supervisor.brake(t)
+            self.supervisor.brake(t)  # once: a halt that brakes already goes on as it is
 
     def _stop_partner(self, peers: Peers | None) -> bool:
         """True at the one step that stops the other arm through its driver: its controller was found silent during
@@ -525,8 +525,7 @@ class AdmittanceController:
             if run.follow and self._follow is not None and self._q_seen is not None:
                 qd = self._blind_follow()
             else:
-                lam = min(max(0.0, 1.0 - (t - run.t_brake) / self.gains.halt_time), 1.0)
-                qd = run.ref.qd[run.ref.index(run.tau)] * lam
+                qd = run.ref.qd[run.ref.index(run.tau)] * sup.halt_rate(t)
         elif self._brake is not None and run is not None:
             t0, tau0 = self._brake
             T = self.gains.halt_time

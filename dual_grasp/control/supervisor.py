@@ -471,6 +471,15 @@ class Supervisor:
             run.tau_halt += t - run.t_halt
             run.t_brake = t
 
+    def halt_rate(self, t: float) -> float:
+        """λ = τ̇ of the halt in progress at t (s): 1 until it brakes, then falling linearly to 0 within
+        ``halt_time``."""
+        run = self.run
+        assert run is not None
+        if run.t_brake == math.inf:
+            return 1.0
+        return 1.0 - min(max(t - run.t_brake, 0.0), self.gains.halt_time) / self.gains.halt_time
+
     def _tau_at(self, t: float) -> float:
         """Plan time at t (s) of the motion in progress: that of a controlled stop, else the plan's own clock (as
         :meth:`setpoint` sets it)."""
@@ -514,8 +523,8 @@ class Supervisor:
             smp = ref.at(0.0).at_rest()
             f_pd = smoothstep((t - run.t_presqueeze) / g.squeeze_ramp_time) * smp.f_p
         elif self.halting:
-            u = min(max(t - run.t_brake, 0.0), g.halt_time) if run.t_brake < math.inf else 0.0
-            lam = 1.0 - u / g.halt_time
+            lam = self.halt_rate(t)
+            u = (1.0 - lam) * g.halt_time  # s of braking, at most halt_time
             tau = run.tau_halt + (t - run.t_halt if run.t_brake == math.inf else u - 0.5 * u * u / g.halt_time)
             run.tau = min(tau, ref.t_e)
             smp = ref.at(run.tau).time_scaled(lam, -1.0 / g.halt_time if lam > 0.0 else 0.0)

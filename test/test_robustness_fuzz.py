@@ -178,6 +178,11 @@ def plan_msg(plan_dict):
     return plan_to_msg(Plan.from_dict(plan_dict), Time(sec=5))
 
 
+# a CDR string ends at its first NUL, so a string with one never reaches a subscriber as it was set: the in-process
+# message and the one the controllers deserialise would differ (seen once in CI: motion '\x00' against '')
+_WIRE_TEXT = st.characters(blacklist_characters="\x00")
+
+
 @FUZZ
 @given(draw=st.data())
 def test_msg_to_plan_mutated_message(plan_msg, draw):
@@ -192,7 +197,7 @@ def test_msg_to_plan_mutated_message(plan_msg, draw):
         elif kind == "float":
             setattr(msg, draw.draw(st.sampled_from(_FLOAT)), draw.draw(floats))
         elif kind == "text":
-            setattr(msg, draw.draw(st.sampled_from(_TEXT)), draw.draw(st.text(max_size=40)))
+            setattr(msg, draw.draw(st.sampled_from(_TEXT)), draw.draw(st.text(_WIRE_TEXT, max_size=40)))
         elif kind == "poses":
             msg.object_poses = msg.object_poses[: draw.draw(st.integers(min_value=0, max_value=len(msg.object_poses)))]
             msg.left_base.orientation.w = draw.draw(floats)
@@ -203,7 +208,7 @@ def test_msg_to_plan_mutated_message(plan_msg, draw):
             if traj.points:
                 traj.points[0].positions = draw.draw(st.lists(floats, max_size=8))
         else:
-            msg.left_trajectory.joint_names = draw.draw(st.lists(st.text(max_size=5), max_size=7))
+            msg.left_trajectory.joint_names = draw.draw(st.lists(st.text(_WIRE_TEXT, max_size=5), max_size=7))
     plan = _only_our_errors(msg_to_plan, msg)
     from rclpy.serialization import serialize_message
 

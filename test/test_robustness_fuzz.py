@@ -10,6 +10,7 @@ with the values written.
 from __future__ import annotations
 
 import copy
+import os
 import pathlib
 import tempfile
 from typing import Any
@@ -27,7 +28,10 @@ from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import load_scene, scene_from_dict
 from dual_grasp.resources import config_path
 
-FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# one fixed draw per property unless DUAL_GRASP_FUZZ=random: a run on a clean clone is then repeatable, and a new
+# finding comes from exploring (``DUAL_GRASP_FUZZ=random pytest test/test_robustness_fuzz.py --hypothesis-seed=K``)
+FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+                derandomize=os.environ.get("DUAL_GRASP_FUZZ") != "random")
 
 scalars = st.one_of(
     st.none(), st.booleans(), st.integers(), st.integers(min_value=10**300, max_value=10**400),
@@ -178,9 +182,10 @@ def plan_msg(plan_dict):
     return plan_to_msg(Plan.from_dict(plan_dict), Time(sec=5))
 
 
-# a CDR string ends at its first NUL, so a string with one never reaches a subscriber as it was set: the in-process
-# message and the one the controllers deserialise would differ (seen once in CI: motion '\x00' against '')
-_WIRE_TEXT = st.characters(blacklist_characters="\x00")
+# what DDS can carry: a CDR string ends at its first NUL, so a string with one never reaches a subscriber as it was
+# set (seen once in CI: motion '\x00' against ''), and a lone surrogate has no UTF-8 form, so no message holding one
+# can be serialised or published at all (seen once in CI: path_yaml '\ud800')
+_WIRE_TEXT = st.characters(blacklist_characters="\x00", blacklist_categories=("Cs",))
 
 
 @FUZZ

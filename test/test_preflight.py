@@ -110,8 +110,8 @@ def test_nothing_running_fails_every_row_of_both_arms() -> None:
 ])
 def test_a_faulty_cell_fails_its_own_rows(tmp_path: Path, params: list[str], failing: set[tuple[str, str]]) -> None:
     hw = _hardware(tmp_path, *params)
-    try:
-        code, out, fixes = _preflight(timeout=3.0)
+    try:  # a process started just after another left is found after one 3 s announcement period in ~40 % of runs
+        code, out, fixes = _preflight(timeout=6.0)
     finally:
         _stop(hw)
     assert code == 1 and fixes == failing, out

@@ -340,6 +340,40 @@ def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     assert fixed.objective == pytest.approx(a.objective, rel=1e-4)
 
 
+def _negated_squeeze(ocp: ReducedOcp, w: np.ndarray) -> np.ndarray:
+    """The decision vector ``w`` with f_p, its derivatives and its jerk negated."""
+    dv, out = ocp.dv, w.copy()
+    if not dv.mode.fp_is_state:
+        out[-1] = -out[-1]
+        return out
+    x = out[dv.ix : dv.iu].reshape((dv.mode.nx, dv.n + 1), order="F")
+    x[[1, 3, 5]] *= -1
+    u = out[dv.iu : dv.iu + 2 * dv.n].reshape((2, dv.n), order="F")
+    u[1] *= -1
+    out[dv.ix : dv.iu], out[dv.iu : dv.iu + 2 * dv.n] = x.ravel(order="F"), u.ravel(order="F")
+    return out
+
+
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_push_screening_keeps_the_optimum_and_a_pulling_palm_is_caught(scene, mode):
+    """Without the push rows (σ f_N ≥ 0) the optimum is the one with them; a result where a palm pulls
+    is caught, and the rows come back with ``with_rows``."""
+    prob, guess = _small_ocp(scene, mode)
+    screened = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
+    full = screened.with_rows(push=True)
+    pts = screened.points
+    assert not pts.push and full.points.push and np.array_equal(full.joints, screened.joints)
+    assert full.points.n_kept - pts.n_kept == len(prob.constraints.friction.cones) * pts.n_points
+    a, b = full.solve(guess), screened.solve(guess)
+    assert a.success and b.success
+    assert b.objective == pytest.approx(a.objective, rel=1e-5)
+    assert not screened.pulls(b) and not full.pulls(a)
+    assert (np.asarray(screened._point_rows(b.raw["x"]))[pts.push_rows] > 0).all(), "every palm pushes"
+    # the same motion with the squeeze negated: the palms pull, which only the push rows forbid
+    mirrored = dataclasses.replace(b, raw={**b.raw, "x": _negated_squeeze(screened, b.raw["x"])})
+    assert screened.pulls(mirrored) and not full.pulls(mirrored)
+
+
 def test_the_bound_solver_built_once_serves_other_paths_and_tells_models_apart(scene):
     """A bound solved with a solver built for another path equals one from a fresh build, and a
     friction model with other cones gets its own solver (a lower bound: paper's conditions are laxer)."""

@@ -389,10 +389,20 @@ class PathConstraints:
         return Rows([e for p in parts for e in p.expr], np.concatenate([p.lo for p in parts]),
                     np.concatenate([p.hi for p in parts]))  # fmt: skip
 
+    def push_rows(self) -> slice:
+        """Where the push rows σ f_N/scale ≥ 0 sit in :meth:`point_rows` (after the cone rows)."""
+        nc = len(self.friction.cones)
+        return slice(nc, 2 * nc)
+
     def joint_rows(self) -> slice:
         """Where the joint-speed rows sit in :meth:`point_rows`."""
         start = 2 * len(self.friction.cones)
         return slice(start, start + self.joint_speed.qd_max.size)
+
+    def squeeze_rows(self) -> slice:
+        """Where the squeeze row sits in :meth:`point_rows` (last)."""
+        start = 2 * len(self.friction.cones) + self.joint_speed.qd_max.size
+        return slice(start, start + 1)
 
     def recheck(self, samples: PlanSamples, u: np.ndarray) -> dict[str, float]:
         """Worst ratio of every constraint on the sample grid (≤ 1 satisfied), named for reports.

@@ -131,11 +131,14 @@ class ReducedOcp:
     variable or a Σh row would be dense and multiply the cost of each derivative evaluation).
 
     ``joints`` ((n_points, 12) bool) says which joint-speed rows each check point carries; None
-    screens them from ``s_nodes`` ((N+1,) s at the nodes of the guess), or keeps all 12.
+    screens them from ``s_nodes`` ((N+1,) s at the nodes of the guess), or keeps all 12. ``push``
+    says whether the points carry the push rows; None: not when screening from ``s_nodes``
+    (:mod:`.screening`), else they do.
     """
 
     def __init__(self, coeffs: PathCoefficients, constraints: PathConstraints, setup: OcpSetup,
-                 s_nodes: np.ndarray | None = None, joints: np.ndarray | None = None) -> None:  # fmt: skip
+                 s_nodes: np.ndarray | None = None, joints: np.ndarray | None = None,
+                 push: bool | None = None) -> None:  # fmt: skip
         t0 = time.perf_counter()
         self.setup, self.coeffs, self.constraints = setup, coeffs, constraints
         mode, n, ni = setup.fp, setup.intervals, setup.interior
@@ -144,7 +147,8 @@ class ReducedOcp:
             joints = screen_joints(coeffs.s, constraints.joint_speed, s_nodes, point_intervals(n, ni))
         elif joints is None:
             joints = np.ones((n_points, constraints.joint_speed.qd_max.size), bool)
-        self.points = CheckPoints(coeffs, constraints, n, ni, joints)
+        self.points = CheckPoints(coeffs, constraints, n, ni, joints, s_nodes is None if push is None else push,
+                                  squeeze=mode.fp_is_state)  # fmt: skip
         self.dv = DecisionVector(mode, n)
         self._admitted: tuple[OcpGuess, float] | None = None
         self._build_nlp()
@@ -207,9 +211,11 @@ class ReducedOcp:
         return self._refiners[mu_init]
 
     # --- joint-speed screening ------------------------------------------------------------
-    def with_joints(self, joints: np.ndarray) -> ReducedOcp:
-        """The same problem with the joint-speed rows ``joints`` ((n_points, 12) bool)."""
-        grown = ReducedOcp(self.coeffs, self.constraints, self.setup, joints=joints)
+    def with_rows(self, joints: np.ndarray | None = None, push: bool | None = None) -> ReducedOcp:
+        """The same problem with the joint-speed rows ``joints`` ((n_points, 12) bool) and the push rows if
+        ``push`` (None: as now)."""
+        grown = ReducedOcp(self.coeffs, self.constraints, self.setup, joints=self.joints if joints is None else joints,
+                           push=self.points.push if push is None else push)  # fmt: skip
         if self._admitted is not None:
             grown.admit(*self._admitted)
         return grown
@@ -239,6 +245,13 @@ class ReducedOcp:
         """Screened-out joint rows the optimum ``res`` violates: the enlarged ``joints`` mask, or None."""
         rows = np.asarray(self._point_rows(res.raw["x"]))  # (rows, n_points)
         return grow_joints(self.joints, rows[self.points.joint_rows].T, self.points.intervals(), tol)
+
+    def pulls(self, res: OcpResult) -> bool:
+        """Whether a palm pulls (σ f_N < 0) at a check point of the optimum ``res`` while the push rows are
+        screened out: the optimum then lies on a cone row's mirror image and needs them."""
+        if self.points.push:
+            return False
+        return bool(np.any(np.asarray(self._point_rows(res.raw["x"]))[self.points.push_rows] < 0))
 
     # --- solving --------------------------------------------------------------------------
     def pack(self, guess: OcpGuess) -> np.ndarray:
@@ -277,8 +290,8 @@ class ReducedOcp:
     def _row_duals(self, raw: dict[str, np.ndarray]) -> np.ndarray:
         """Constraint multipliers of a result laid out for this problem's rows (added rows get 0).
 
-        A result of the same problem with fewer joint-speed rows (before :meth:`with_joints`)
-        keeps its multipliers on the rows both have.
+        A result of the same problem with fewer rows (before :meth:`with_rows`) keeps its
+        multipliers on the rows both have.
         """
         lam, keep, own = raw["lam_g"], raw["keep"], self.points.keep
         if np.array_equal(keep, own):

@@ -433,7 +433,8 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
 
     Each pass starts from the previous optimum, which is feasible for it, and is kept only if
     it lowers the objective. A stage whose optimum violates a joint-speed row the screening left
-    out is re-run with those rows added, before anything builds on it. Returns the candidates in
+    out, or has a palm pulling without the push rows, is re-run with those rows added, before
+    anything builds on it. Returns the candidates in
     the order found (the last is the best); every one carries the iterations and wall time of
     all stages run, rebuilds included.
     """
@@ -446,11 +447,13 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
             res = stage(ocp)
             runs.append(res)
             grown = ocp.missing_joints(res) if res.success else None
-            if grown is None:
+            pulls = res.success and ocp.pulls(res)
+            if grown is None and not pulls:
                 return res
-            say(f"the optimum needs {int(grown.sum() - ocp.joints.sum())} screened-out joint-speed rows; re-solving")
+            need = [f"{int(grown.sum() - ocp.joints.sum())} screened-out joint-speed rows"] if grown is not None else []
+            say(f"the optimum needs {' and '.join(need + ['the push rows'] * pulls)}; re-solving")
             t0 = time.perf_counter()
-            ocp = ocp.with_joints(grown)
+            ocp = ocp.with_rows(grown, True if pulls else None)
             rebuild += time.perf_counter() - t0
 
     uniform = screened(lambda o: o.solve(guess, say))

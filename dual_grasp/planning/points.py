@@ -36,10 +36,13 @@ class CheckPoints:
     coeffs, constraints : the path's coefficient table and its constraints.
     n, interior : N intervals and the check points inside each.
     joints : (n_points, 12) bool, the joint-speed rows each point carries (the others are dropped).
+    push : whether the points carry the push rows (:mod:`dual_grasp.planning.screening`).
+    squeeze : whether the points carry the squeeze row; not for a constant f_p, whose bounds are
+        those of its one variable (the rows would be copies of them).
     """
 
     def __init__(self, coeffs: PathCoefficients, constraints: PathConstraints, n: int, interior: int,
-                 joints: np.ndarray) -> None:  # fmt: skip
+                 joints: np.ndarray, push: bool = True, squeeze: bool = True) -> None:  # fmt: skip
         self.n, self.interior = n, interior
         self.n_points = (n + 1) + n * interior
         table = coeffs.table()
@@ -52,10 +55,12 @@ class CheckPoints:
         # the same rows for a given coefficient vector c (width,) instead of s
         self.rows = ca.Function("rows", [c, sd, sdd, fp], [ca.vertcat(*rows.expr)])
         self.point = ca.Function("point", [s, sd, sdd, fp], [self.rows(self.interp(clamp(s)), sd, sdd, fp)])
-        self.joint_rows = constraints.joint_rows()
-        self.joints = joints
+        self.joint_rows, self.push_rows = constraints.joint_rows(), constraints.push_rows()
+        self.joints, self.push = joints, push
         keep = np.ones((self.per_point, self.n_points), bool)  # rows × points
         keep[self.joint_rows] = joints.T
+        keep[self.push_rows] = push
+        keep[constraints.squeeze_rows()] = squeeze
         self.keep = keep.ravel(order="F")
 
     @property

@@ -6,6 +6,14 @@ carries only the joints that attain (within ``JOINT_MARGIN``) the minimum somewh
 s-window around the point's place in the guess — 1-5 rows instead of 12, which is most of the
 constraint Jacobian. This changes no optimum: a dropped row that the optimum violates is found
 by :func:`grow_joints` and the problem is solved again with it.
+
+The push rows σ f_N ≥ 0 are screened out the same way, all of them. Each cone row
+‖w∘c‖² ≤ (σ f_N)² holds on the cone and on its mirror image σ f_N ≤ −‖w∘c‖, which touch only
+where every tangential channel vanishes, never along a path that carries the box; the push
+rows only say which of the two is meant. The warm start and every optimum lie on the cone, so
+the rows change no optimum; an optimum with a palm pulling (``ReducedOcp.pulls``) is solved
+again with them. Without them the 201 check points of 6d1 (variable) carry 1069 rows instead
+of 1471, and a fresh plan takes about a fifth less time (docs/planner.md, "Speed").
 """
 
 from __future__ import annotations

@@ -97,12 +97,20 @@ def test_plan_k1_k2_are_the_weights_of_the_plan(plans):
 
 
 def test_plan_cold_start_reaches_the_same_optimum_by_another_route(plans):
-    """--cold starts IPOPT from the plain guess instead of the convex bound: other iterates, same optimum."""
+    """--cold starts IPOPT from the plain guess instead of the convex bound: other iterates, the same
+    uniform-grid optimum. The free-switching-time refinement that follows is nonconvex and picks its local
+    optimum on rounding-level differences of its start (here 1400.51 from the bound, 1409.69 from the cold
+    guess: docs/planner.md, "Speed"), so the final plans agree to 1 % and both improve on that optimum."""
     _, cold = plans["cold"]
     _, warm = plans["default"]
     assert cold["solver"]["success"]
     assert cold["solver"]["iterations"] != warm["solver"]["iterations"]
-    assert cold["objective"] == pytest.approx(warm["objective"], rel=1e-4)
+    uniform = [next(st for st in plan["extras"]["timing"]["stages"] if st["stage"] == "uniform grid")
+               for plan in (cold, warm)]
+    assert uniform[0]["iterations"] != uniform[1]["iterations"]
+    assert uniform[0]["objective"] == pytest.approx(uniform[1]["objective"], rel=1e-8)
+    assert cold["objective"] == pytest.approx(warm["objective"], rel=1e-2)
+    assert max(cold["objective"], warm["objective"]) < uniform[0]["objective"]
 
 
 def test_plan_uniform_skips_the_refinement(plans):

@@ -97,7 +97,7 @@ class OcpGuess:
 class OcpResult:
     """Raw optimum: the jerk profile of [s, f_p] and the solver's report.
 
-    ``stages`` are (stage, IPOPT iterations, wall time in s) of every IPOPT run behind it.
+    ``stages`` are (stage, IPOPT iterations, wall time in s, objective) of every IPOPT run behind it.
     """
 
     profile: JerkProfile
@@ -107,7 +107,7 @@ class OcpResult:
     iterations: int
     wall_time_s: float
     raw: dict[str, np.ndarray] = field(default_factory=dict)  # IPOPT's x, lam_x, lam_g; the rows kept
-    stages: tuple[tuple[str, int, float], ...] = ()
+    stages: tuple[tuple[str, int, float, float], ...] = ()
 
 
 def interval_cost(setup: OcpSetup) -> Callable[[Any, Any, Any, Any], Any]:
@@ -210,7 +210,7 @@ class ReducedOcp:
             self._refiners[mu_init] = ca.nlpsol("ocp_refine", "ipopt", self._nlp, {**self._base, **warm})
         return self._refiners[mu_init]
 
-    # --- joint-speed screening ------------------------------------------------------------
+    # --- row screening (joint-speed and push rows) ------------------------------------------
     def with_rows(self, joints: np.ndarray | None = None, push: bool | None = None) -> ReducedOcp:
         """The same problem with the joint-speed rows ``joints`` ((n_points, 12) bool) and the push rows if
         ``push`` (None: as now)."""
@@ -323,6 +323,6 @@ class ReducedOcp:
             iterations=int(stats["iter_count"]),
             wall_time_s=wall,
             raw={**{k: np.asarray(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}, "keep": self.points.keep},
-            stages=((what, int(stats["iter_count"]), wall),),
+            stages=((what, int(stats["iter_count"]), wall, float(sol["f"])),),
         )
 

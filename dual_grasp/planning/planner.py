@@ -415,7 +415,8 @@ def _solve(prob: Problem, opts: PlanOptions, say: Progress, start: Start | None,
     plan.extras["timing"] = {
         "coefficients_s": t_coeffs, "bound_s": t_bound, "build_s": ocp.build_time_s,
         "ipopt_s": t_solve - ocp.build_time_s, "sampling_s": lap(), "total_s": clock[-1] - t0,
-        "stages": [{"stage": what, "iterations": its, "wall_s": wall} for what, its, wall in candidates[-1].stages],
+        "stages": [{"stage": what, "iterations": its, "wall_s": wall, "objective": obj}
+                   for what, its, wall, obj in candidates[-1].stages],
     }  # fmt: skip
     if start is not None:
         old = start.plan
@@ -434,9 +435,8 @@ def solve_ocp(ocp: ReducedOcp, guess: OcpGuess, passes: int, say: Progress) -> l
     Each pass starts from the previous optimum, which is feasible for it, and is kept only if
     it lowers the objective. A stage whose optimum violates a joint-speed row the screening left
     out, or has a palm pulling without the push rows, is re-run with those rows added, before
-    anything builds on it. Returns the candidates in
-    the order found (the last is the best); every one carries the iterations and wall time of
-    all stages run, rebuilds included.
+    anything builds on it. Returns the candidates in the order found (the last is the best);
+    every one carries the iterations and wall time of all stages run, rebuilds included.
     """
     runs: list[OcpResult] = []
     rebuild = 0.0

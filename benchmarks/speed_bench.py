@@ -7,8 +7,9 @@ re-check ratio and, next to it, the plain formulation (:mod:`dual_grasp.planning
 state, RK4, node-only constraints, cold start) at N = 60 on the same path. Then re-plans: from
 T = 0.1, 0.25, 0.4 × t_e of each variable- and constant-mode plan with the box mass × 0.8 and
 × 1.2, the wall time, the IPOPT time and iterations, and the state jump at T (≤ 1e-9). Ends with
-the medians and worst cases against the targets. 'cpu' is the process CPU time of the same calls:
-on a shared, overloaded machine it is close to what the wall time would be on an idle one.
+the medians and worst cases against the targets, over all plans and for each f_p mode alone. 'cpu'
+is the process CPU time of the same calls: on a shared, overloaded machine it is close to what the
+wall time would be on an idle one.
 
     python benchmarks/speed_bench.py [--random 10] [--seed 17] [--repeat 3] [--no-plain]
         [--friction paper|limit_surface] [--json out.json]
@@ -249,12 +250,18 @@ def main() -> None:
     done = [r for r in reps if "refused" not in r]
     got = {"fresh median": (statistics.median(fresh_w), statistics.median(fresh_c)),
            "fresh worst": (max(fresh_w), max(fresh_c))}  # fmt: skip
+    for mode in MODES:  # the same targets for each f_p mode alone
+        wall, cpu = [r["total_s"] for r in ok if r["mode"] == mode], [r["cpu_s"] for r in ok if r["mode"] == mode]
+        if wall:
+            got[f"fresh median, {mode}"] = (statistics.median(wall), statistics.median(cpu))
+            got[f"fresh worst, {mode}"] = (max(wall), max(cpu))
     if done:
         got["re-plan median"] = (statistics.median(r["total_s"] for r in done),
                                  statistics.median(r["cpu_s"] for r in done))
     for name, (wall, cpu) in got.items():
-        verdict = "met" if cpu <= TARGETS[name] else "missed"
-        print(f"  {name:<15} {wall:6.3f} s ({cpu:.3f} s CPU)  target <= {TARGETS[name]:g} s: {verdict}")
+        limit = TARGETS[name.split(",")[0]]
+        verdict = "met" if cpu <= limit else "missed"
+        print(f"  {name:<24} {wall:6.3f} s ({cpu:.3f} s CPU)  target <= {limit:g} s: {verdict}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump({"machine": machine(), "fresh": rows, "replans": reps}, fh, indent=1, default=str)

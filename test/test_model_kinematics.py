@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from dual_grasp.errors import ReachabilityError
-from dual_grasp.model.kinematics import UR10E_DH, Arm, nearest_solution, track_ik
+from dual_grasp.model.kinematics import UR10E_DH, Arm, nearest_solution, nearest_solutions, track_ik
 from dual_grasp.model.palms import palm_motion
 from dual_grasp.model.path import Path, rot_xyz
 from dual_grasp.model.scene import Scene
@@ -101,6 +101,25 @@ def test_many_poses_at_once_equal_one_at_a_time(arm: Arm) -> None:
         np.testing.assert_array_equal(np.isnan(sols), np.isnan(one))
         np.testing.assert_allclose(sols, one, atol=1e-12)
     assert np.isnan(many[::7]).all() and not np.isnan(many[1]).all()
+
+
+def test_nearest_of_many_poses_equals_one_at_a_time(arm: Arm) -> None:
+    """``nearest_solutions`` picks, for each pose, the 2π-shifted branch ``nearest_solution`` picks for it
+    alone, and a NaN row where the pose has none."""
+    rng = np.random.default_rng(11)
+    qs = rng.uniform(-math.pi, math.pi, (30, 6))
+    T = np.stack([arm.fk(q) for q in qs])
+    T[::5, :3, 3] += [3.0, 0.0, 0.5]  # out of reach
+    ref = qs + rng.normal(0.0, 0.3, qs.shape) + 2 * math.pi * rng.integers(-1, 2, qs.shape)
+    sols = arm.ik(T)
+    many = nearest_solutions(sols, ref)
+    for i in range(len(qs)):
+        one = nearest_solution(sols[i], ref[i])
+        if one is None:
+            assert np.isnan(many[i]).any()
+        else:
+            np.testing.assert_array_equal(many[i], one)
+    assert np.isnan(many[::5]).any(axis=1).all() and not np.isnan(many[1]).any()
 
 
 def test_against_ur_analytic_ik() -> None:

@@ -23,7 +23,7 @@ from dual_grasp.errors import ReachabilityError
 from dual_grasp.model.palms import PalmMotion, palm_motion
 from dual_grasp.model.scene import RobotSetup
 
-__all__ = ["UR10E_DH", "Arm", "PalmMotion", "ik_dh", "nearest_solution", "palm_motion", "track_ik"]
+__all__ = ["UR10E_DH", "Arm", "PalmMotion", "ik_dh", "nearest_solution", "nearest_solutions", "palm_motion", "track_ik"]
 
 UR10E_DH: dict[str, tuple[float, ...]] = {
     "d": (0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655),
@@ -234,6 +234,17 @@ def nearest_solution(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray | N
     """Row of ``solutions`` (k, 6), 2π-shifted, nearest ``q_ref`` (6,); None if all NaN (eq 29c)."""
     found = _nearest(solutions, q_ref)
     return None if found is None else found[1]
+
+
+def nearest_solutions(solutions: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """(n, 6) per pose the row of ``solutions`` (n, k, 6), 2π-shifted, nearest ``q_ref`` (n, 6).
+
+    A pose without any solution gets a row with NaN in it.
+    """
+    shifted = _shifted(solutions, q_ref[:, None])
+    dist = np.sum((shifted - q_ref[:, None]) ** 2, axis=2)
+    best = np.argmin(np.where(np.isnan(dist), np.inf, dist), axis=1)
+    return shifted[np.arange(best.size), best]
 
 
 def track_ik(arm: Arm, T: ArrayLike, q_start: ArrayLike, s: ArrayLike, robot_name: str | None = None, *,

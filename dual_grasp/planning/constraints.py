@@ -466,11 +466,7 @@ def _branch_ik(arm: kinematics.Arm, palm_T: np.ndarray, ref: np.ndarray, s: np.n
     ReachabilityError
         When no solution lies within BRANCH_GAP of ``ref`` (the branch was left or ends there).
     """
-    sols = arm.ik(palm_T)  # (n, 8, 6)
-    shifted = sols + 2 * np.pi * np.round((ref[:, None] - sols) / (2 * np.pi))
-    dist = np.sum((shifted - ref[:, None]) ** 2, axis=2)
-    best = np.argmin(np.where(np.isnan(dist), np.inf, dist), axis=1)
-    q = shifted[np.arange(s.size), best]
+    q = kinematics.nearest_solutions(arm.ik(palm_T), ref)
     gap = np.max(np.abs(q - ref), axis=1)
     bad = np.flatnonzero(~(gap <= BRANCH_GAP))
     if bad.size:

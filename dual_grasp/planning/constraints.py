@@ -395,13 +395,13 @@ class PathConstraints:
         return slice(nc, 2 * nc)
 
     def joint_rows(self) -> slice:
-        """Where the joint-speed rows sit in :meth:`point_rows`."""
-        start = 2 * len(self.friction.cones)
+        """Where the joint-speed rows sit in :meth:`point_rows` (after the push rows)."""
+        start = self.push_rows().stop
         return slice(start, start + self.joint_speed.qd_max.size)
 
     def squeeze_rows(self) -> slice:
-        """Where the squeeze row sits in :meth:`point_rows` (last)."""
-        start = 2 * len(self.friction.cones) + self.joint_speed.qd_max.size
+        """Where the squeeze row sits in :meth:`point_rows` (after the joint-speed rows, last)."""
+        start = self.joint_rows().stop
         return slice(start, start + 1)
 
     def recheck(self, samples: PlanSamples, u: np.ndarray) -> dict[str, float]:

@@ -5,7 +5,8 @@ admittance controllers of ``dual_grasp.control`` as they are, the MuJoCo arms an
 arm's driver model (``dual_grasp.sim.driver``: F/T noise, bias, drift, scale error, payload error, the
 driver's zero_ftsensor before the pre-squeeze, the speedj command path with latency and lag). Prints per run
 the true contact slip (pad against box), ε_med / ε_max against the true contact force and from the F/T
-readings as the paper computes them, the worst friction ratio with the true μ, aborts, and the verdict.
+readings as the paper computes them, the worst friction ratio with the true μ, aborts, and the verdict
+(held also needs the path to reach s = 1: a run stopped part-way, e.g. on detected slip, is not held).
 
 Run: ``.venv/bin/python benchmarks/fidelity_bench.py [--seeds 3] [--motions 3d1 3d2 6d1 6d2]``
 """
@@ -50,7 +51,8 @@ def main() -> None:
                 eps = [(m[f"eps_med_{s}"], m[f"eps_max_{s}"], m[f"eps_ft_med_{s}"], m[f"eps_ft_max_{s}"])
                        for s in ("left", "right")]
                 med, mx, ft_med, ft_max = (max((e[i] for e in eps), key=abs) for i in range(4))
-                ok = m["slip_mm"] <= SLIP_MM and m["slip_deg"] <= SLIP_DEG and not m["aborted"] and m["inside_cone"]
+                ok = (m["slip_mm"] <= SLIP_MM and m["slip_deg"] <= SLIP_DEG and not m["aborted"] and m["inside_cone"]
+                      and m["completed"])
                 held[name].append(bool(ok))
                 worst[name].append(abs(med))
                 print(f"{motion:<6} {mode:<8} {name:<8} {seed:>4}  {m['slip_mm']:7.3f} {m['slip_deg']:5.2f}  "
@@ -58,7 +60,7 @@ def main() -> None:
                       f"{'yes' if m['aborted'] else 'no':>5}  {'yes' if ok else 'NO':>4}  {wall:6.1f}", flush=True)
     for name in ("ideal", "ur10e"):
         print(f"{name}: box held in {sum(held[name])} of {len(held[name])} runs (true slip <= {SLIP_MM:g} mm and "
-              f"<= {SLIP_DEG:g} deg, no abort, inside the true friction cone); worst |eps_med| "
+              f"<= {SLIP_DEG:g} deg, no abort, the path completed, inside the true friction cone); worst |eps_med| "
               f"{max(worst[name]):.2f} % against the true contact force")
 
 

@@ -390,7 +390,7 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     sensors, which also feel the inertia of palm and pad, like the paper's), ``inside_cone`` (1.0 if
     the true-μ sliding ratio < 1 at every held sample),
     ``max_sliding_ratio``, ``max_coupled_ratio``, ``aborted`` (1.0 if a controller aborted or stopped
-    fail-safe),
+    fail-safe), ``completed`` (1.0 if the path reached s = 1: not after a controlled stop, e.g. on slip),
     ``fn_true_max`` (N, the largest true normal force of either palm); after a fault also ``stop_time`` (s
     from the fault until both arms' joint speeds stay below ``REST_SPEED``) and ``recorded_after_fault`` (s).
     """
@@ -412,6 +412,7 @@ def metrics(res: ClosedLoopResult) -> dict[str, float]:
     out["inside_cone"] = float(out["max_sliding_ratio"] < 1.0)
     out["aborted"] = float(np.any(res.state == int(State.ABORTED))
                            or any(is_fail_safe(reason) for *_, reason in res.transitions))
+    out["completed"] = float(res.s.max() >= 1.0 - 1e-9)  # a plan's last sample may round below 1
     out["fn_true_max"] = float(res.f_n_true.max())
     if math.isfinite(res.t_fault):
         out["stop_time"] = stop_time(res.t, res.qd, res.t_fault)

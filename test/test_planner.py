@@ -303,19 +303,65 @@ def test_block_hessian_is_the_hessian_of_the_lagrangian(scene, mode):
 
 @pytest.mark.parametrize("shaped", [False, True])
 @pytest.mark.parametrize("mode", ["constant", "variable"])
-def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode, shaped):
+def test_block_jacobian_is_casadis_jacobian_of_the_constraints(scene, mode, shaped, monkeypatch):
     """The assembled (g, ∂g/∂w) equals CasADi's automatic Jacobian of the same constraint function,
-    also with duration ties of a non-uniform grid shape (a re-plan's)."""
+    also with duration ties of a non-uniform grid shape (a re-plan's). Compiled kernels have no derivatives,
+    so the reference differentiates the same problem built on the virtual machine's (equal to the bit)."""
     prob, guess = _small_ocp(scene, mode)
     setup = dataclasses.replace(prob.setup, grid=np.linspace(1.0, 2.0, prob.setup.intervals) if shaped else None)
     ocp = ReducedOcp(prob.coeffs, prob.constraints, setup, s_nodes=guess.x[:, 0])
+    monkeypatch.setenv("DUAL_GRASP_COMPILE", "0")
+    vm = ReducedOcp(prob.coeffs, prob.constraints, setup, s_nodes=guess.x[:, 0])
     w0 = ocp.pack(guess) + 1e-3 * np.random.default_rng(2).standard_normal(ocp.pack(guess).size)
-    g_fun = ocp._solver.get_function("nlp_g")
+    g_fun = vm._solver.get_function("nlp_g")
     w = ca.MX.sym("w", w0.size)
     reference = ca.Function("ref", [w], [ca.jacobian(g_fun(w, []), w)])(w0).full()
     g, jac = ocp._solver.get_function("nlp_jac_g")(w0, [])
     np.testing.assert_array_equal(g.full(), g_fun(w0, []).full())
+    np.testing.assert_array_equal(g.full(), ocp._solver.get_function("nlp_g")(w0, []).full())
     np.testing.assert_allclose(jac.full(), reference, atol=1e-12 * np.abs(reference).max())
+
+
+def test_compiled_point_kernels_equal_the_virtual_machines_to_the_bit(scene, monkeypatch, tmp_path):
+    """The check-point kernels compiled to machine code give the SX virtual machine's numbers exactly, they
+    are cached on disk by their code and loaded from there by the next build, and the spline they evaluate is
+    CasADi's bspline interpolant of the table (same knots, coefficients fitted to ~1e-14)."""
+    import casadi as ca
+
+    from dual_grasp.planning import compiled, points
+
+    monkeypatch.setenv("DUAL_GRASP_KERNEL_CACHE", str(tmp_path))
+    prob, guess = _small_ocp(scene, "variable")
+    args = (prob.coeffs, prob.constraints, prob.setup.intervals, 2, np.ones((3 * prob.setup.intervals + 1, 12), bool))
+    points._KERNELS.clear()
+    fast = points.CheckPoints(*args)
+    libs = sorted(p.name for p in tmp_path.iterdir())
+    assert compiled.enabled() and len(libs) == 3 and all(p.endswith(".so") for p in libs)
+    assert all(k.class_name() == "External" for k in (fast.kernels.rows, fast.kernels.jac, fast.kernels.hess))
+    monkeypatch.setenv("DUAL_GRASP_COMPILE", "0")
+    vm = points.CheckPoints(*args)
+    assert vm.kernels.hess.class_name() == "MXFunction"
+    rng = np.random.default_rng(4)
+    coefs = [ca.DM(v) for v in fast.spline.coefs]
+    for s in [0.0, 1e-3, 0.37, 0.999, 1.0, -0.01, 1.02]:  # also just outside the table, where the clamp acts
+        p = np.array([s, rng.uniform(0.1, 0.5), rng.uniform(-1, 1), rng.uniform(10, 40)])
+        lam = rng.standard_normal(fast.per_point)
+        for name, inputs in (("rows", [p, coefs[0]]), ("jac", [p, *coefs[:2]]), ("hess", [p, lam, *coefs])):
+            a, b = getattr(fast.kernels, name)(*inputs), getattr(vm.kernels, name)(*inputs)
+            for x, y in zip(a if isinstance(a, tuple) else [a], b if isinstance(b, tuple) else [b], strict=True):
+                np.testing.assert_array_equal(x.full(), y.full(), err_msg=f"{name} at s = {s}")
+    monkeypatch.delenv("DUAL_GRASP_COMPILE")
+    points._KERNELS.clear()
+    again = points.CheckPoints(*args)
+    assert sorted(p.name for p in tmp_path.iterdir()) == libs, "the second build loads the cached libraries"
+    assert again.kernels.hess.class_name() == "External"
+    table = prob.coeffs.table()
+    interp = ca.interpolant("coef", "bspline", [prob.coeffs.s], table.ravel(order="C"))
+    x = ca.MX.sym("x")
+    ours = ca.Function("ours", [x], [fast.spline.taylor(x, [ca.MX(ca.DM(v)) for v in fast.spline.coefs], 0)])
+    for s in rng.uniform(0, 1, 20):
+        np.testing.assert_allclose(ours(s).full().ravel(), interp(s).full().ravel(), rtol=0,
+                                   atol=1e-12 * np.abs(table).max())
 
 
 def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
@@ -326,10 +372,11 @@ def test_joint_screening_keeps_the_binding_joints_and_the_optimum(scene):
     assert screened.joints.sum() < 0.6 * full.joints.sum()
     a, b = full.solve(guess), screened.solve(guess)
     assert a.success and b.success
-    # two IPOPT runs of this nonconvex problem with different row sets stop within its KKT tolerance, which leaves
-    # their objectives up to ~1e-5 apart on some CPUs (7.5e-6 on an AMD EPYC VM, < 1e-6 elsewhere); a binding
-    # row left out would lower the objective by far more, and missing_joints would name it
-    assert b.objective == pytest.approx(a.objective, rel=1e-5)
+    # two IPOPT runs of this nonconvex problem with different row sets may stop at neighbouring KKT points: their
+    # objectives were 7.5e-6 apart on an AMD EPYC VM and < 1e-6 elsewhere with CasADi's interpolant of the table,
+    # 3.0e-5 with the same spline refitted (its coefficients differ by ~1e-14: 80 → 89 iterations); a binding
+    # row left out would lower the objective by far more (all of them: −71 %), and missing_joints would name it
+    assert b.objective == pytest.approx(a.objective, rel=1e-4)
     assert screened.missing_joints(b) is None
     # with no joint rows at all the optimum runs over the limits, and the check says where
     bare = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, joints=np.zeros_like(full.joints))

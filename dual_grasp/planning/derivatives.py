@@ -2,10 +2,11 @@
 
 Every term of the Lagrangian depends on z_k = (h_k, x_k, u_k[, f_p]) only, and a check point
 sees z_k only through its place (s, ṡ, s̈, f_p); so the Hessian is block-diagonal and both it
-and the constraint Jacobian are 4-variable point derivatives (mapped over all points, the
-coefficient table entering through its Taylor model about the point's s) pushed through the
-exact steps by the chain rule — 1.0 and 0.65 ms per call at N = 40 instead of 4.5 and 2.3 ms
-for CasADi's generic MX derivatives of the same graph.
+and the constraint Jacobian are 4-variable point derivatives (compiled kernels called at every
+point, the coefficient table entering through its Taylor model about the point's s) pushed
+through the exact steps by the chain rule — 0.39 and 0.37 ms per call on 6d1 at N = 40 (1.0 and
+0.65 ms with the kernels mapped in CasADi's virtual machine) instead of 4.5 and 2.3 ms for
+CasADi's generic MX derivatives of the same graph.
 
 Row layout of g (shared with :class:`dual_grasp.planning.ocp.ReducedOcp`): the 3m·N shooting
 gaps x_{k+1} − step(z_k), the kept check-point rows point by point, the N − 1 duration ties
@@ -48,7 +49,7 @@ def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Func
     nx, m, n_w, n_g = mode.nx, mode.m, w.numel(), g.numel()
     n_gap = nx * n
     z_index, end_index = dv.z_index(), dv.end_index()
-    point_jac, sp_p = points.derivatives(1)
+    sp_p = points.kernels.jac_sparsity
     nnz_p = sp_p.nnz()
 
     def kernel() -> tuple[ca.Function, list[tuple[list[int], list[int]]]]:
@@ -90,7 +91,7 @@ def constraint_jacobian(points: CheckPoints, dv: DecisionVector, places: ca.Func
     cc += [np.arange(1, n), np.arange(n - 1)]
     rr, cc = np.concatenate(rr), np.concatenate(cc)
 
-    j_all = point_jac.map(points.n_points)(places(w))
+    j_all = points.jacobians_at(places(w))
     vals = ca.vertcat(ca.DM.ones(nx * n), ca.vec(block.map(n)(dv.block_inputs(w), points.per_interval(j_all))),
                       j_all[:, n], ca.DM(shape[:-1]), -ca.DM(shape[1:]))  # fmt: skip
     kept = np.flatnonzero(rr >= 0)  # values of screened-out rows are dropped
@@ -116,7 +117,6 @@ def lagrangian_hessian(points: CheckPoints, dv: DecisionVector, places: ca.Funct
     nx, n_w = mode.nx, dv.size
     n_gap = nx * n
     z_index, end_index = dv.z_index(), dv.end_index()
-    point_hess, _ = points.derivatives(2)
 
     def kernels() -> tuple[ca.Function, ca.Function, tuple[list[int], list[int]], tuple[list[int], list[int]]]:
         xs, us, hs, fps, z, block_places = points.interval_places(mode)
@@ -158,7 +158,7 @@ def lagrangian_hessian(points: CheckPoints, dv: DecisionVector, places: ca.Funct
 
     w, lam_f, lam_g = ca.MX.sym("w", n_w), ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
     lam_p = ca.reshape(ca.mtimes(scatter, lam_g[n_gap : n_gap + n_sel]), rows, points.n_points)
-    h_all, g_all = point_hess.map(points.n_points)(places(w), lam_p)
+    h_all, g_all = points.hessians_at(places(w), lam_p)
     vals = block.map(n)(dv.block_inputs(w), lam_f, ca.reshape(lam_g[:n_gap], nx, n),
                         points.per_interval(h_all), points.per_interval(g_all))  # fmt: skip
     x_end = w[end_index.tolist()]

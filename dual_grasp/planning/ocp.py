@@ -177,7 +177,7 @@ class ReducedOcp:
         at = ca.horzcat(x, x_inner)
         places = ca.vertcat(*mode.place(at, ca.repmat(fp, 1, at.shape[1])))  # (4, n_points): s, ṡ, s̈, f_p
         self._places = ca.Function("places", [w], [places])
-        g_pts = pts.point.map(at.shape[1])(places[0, :], places[1, :], places[2, :], places[3, :])
+        g_pts = pts.rows_at(places)
         self._point_rows = ca.Function("point_rows", [w], [g_pts])
         cost = interval_cost(st)
         c = st.shape
@@ -192,6 +192,9 @@ class ReducedOcp:
         self._lbw, self._ubw = dv.bounds(sq.fp_min, sq.fp_max, self.constraints.jerk.limits(mode.m, n), st.start)
         nlp = {"x": w, "f": ca.sum2(cost(h, x[:, :-1], u, fp)), "g": g}
         base = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.max_iter": st.max_iter,
+                # the compiled check-point rows have no derivatives for CasADi's own multiplier gradient; IPOPT's
+                # bound multipliers are lam_x, and there are no parameters
+                "calc_lam_p": False, "no_nlp_grad": True,
                 "ipopt.tol": st.tol, "ipopt.linear_solver": "mumps",
                 "hess_lag": lagrangian_hessian(pts, dv, self._places, cost, g.size1()),
                 "jac_g": constraint_jacobian(pts, dv, self._places, w, g, c)}  # fmt: skip

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
@@ -89,6 +89,26 @@ class PointKernels:
     jac: ca.Function
     hess: ca.Function
     jac_sparsity: ca.Sparsity
+    _over: dict[tuple[str, int], ca.Function] = field(default_factory=dict, compare=False, repr=False)
+
+    def over(self, kind: str, n_points: int) -> ca.Function:
+        """Kernel ``kind`` ("rows", "jac", "hess") at ``n_points`` points: its inputs and outputs with a column per
+        point, the spline's coefficients shared. Built once per size (a re-plan has fewer points).
+
+        One call per point inside, not ``kernel.map``: a map repeats its shared inputs, the spline's ~10⁴
+        coefficients, for every point.
+        """
+        if (kind, n_points) not in self._over:
+            kernel = getattr(self, kind)
+            n_cols = 2 if kind == "hess" else 1  # the place (and the multipliers) per point
+            cols = [ca.MX.sym(kernel.name_in(i), kernel.size1_in(i), n_points) for i in range(n_cols)]
+            coefs = [ca.MX.sym(kernel.name_in(i), kernel.sparsity_in(i)) for i in range(n_cols, kernel.n_in())]
+            split = [ca.horzsplit(c) for c in cols]
+            calls = [kernel(*(sp[j] for sp in split), *coefs) for j in range(n_points)]
+            calls = [c if isinstance(c, (list, tuple)) else [c] for c in calls]
+            outs = [ca.horzcat(*(c[i] for c in calls)) for i in range(kernel.n_out())]
+            self._over[kind, n_points] = ca.Function(f"{kernel.name()}_{n_points}", cols + coefs, outs)
+        return self._over[kind, n_points]
 
 
 def _point_kernels(rows: ca.Function, spline: TableSpline, per_point: int) -> PointKernels:
@@ -197,26 +217,24 @@ class CheckPoints:
         return (self.width, self.per_point, self.rows.n_instructions(), value.tobytes(), self.spline.knots,
                 machine_code.enabled())
 
-    def _each(self, kernel: ca.Function, places: ca.MX, columns: Sequence[ca.MX], n_coefs: int) -> list[ca.MX]:
-        """``kernel`` at every check point, one call each: its outputs (k, n_points).
-
-        Not ``kernel.map``: a map repeats its shared inputs, the spline's ~10⁴ coefficients, for every point.
-        """
-        coefs = [ca.MX(ca.DM(v)) for v in self.spline.coefs[:n_coefs]]  # one constant node per graph
-        calls = [kernel(places[:, j], *(col[:, j] for col in columns), *coefs) for j in range(self.n_points)]
-        calls = [c if isinstance(c, (list, tuple)) else [c] for c in calls]
-        return [ca.horzcat(*(c[i] for c in calls)) for i in range(len(calls[0]))]
+    def _each(self, kind: str, *columns: ca.MX) -> list[ca.MX]:
+        """Kernel ``kind`` at every check point for the per-point ``columns`` (k, n_points): its outputs."""
+        f = self.kernels.over(kind, self.n_points)
+        n_cols = len(columns)
+        coefs = [ca.DM(v) for v in self.spline.coefs[: f.n_in() - n_cols]]
+        out = f(*columns, *coefs)
+        return list(out) if isinstance(out, (list, tuple)) else [out]
 
     def rows_at(self, places: ca.MX) -> ca.MX:
         """(per_point, n_points) the rows of every check point at its place (4, n_points): s, ṡ, s̈, f_p."""
-        return self._each(self.kernels.rows, places, (), 1)[0]
+        return self._each("rows", places)[0]
 
     def jacobians_at(self, places: ca.MX) -> ca.MX:
         """(nnz, n_points) nonzeros of ∂rows/∂p at every check point (sparsity ``kernels.jac_sparsity``)."""
-        return self._each(self.kernels.jac, places, (), 2)[0]
+        return self._each("jac", places)[0]
 
     def hessians_at(self, places: ca.MX, lam: ca.MX) -> tuple[ca.MX, ca.MX]:
         """(16, n_points) vec ∇²(λ·rows) and (4, n_points) ∇(λ·rows) in p at every check point, for the point
         multipliers ``lam`` (per_point, n_points)."""
-        h, g = self._each(self.kernels.hess, places, (lam,), 3)
+        h, g = self._each("hess", places, lam)
         return h, g

@@ -421,6 +421,23 @@ def test_push_screening_keeps_the_optimum_and_a_pulling_palm_is_caught(scene, mo
     assert screened.pulls(mirrored) and not full.pulls(mirrored)
 
 
+@pytest.mark.parametrize("mode", ["constant", "variable"])
+def test_squeeze_rows_only_where_f_p_is_not_a_bounded_variable(scene, mode):
+    """A node's f_p is a decision variable bounded to [f_p,min, f_p,max] (a state, or the constant), so only the
+    interior points of a variable f_p carry the squeeze row; the optimum still keeps f_p within its bounds."""
+    prob, guess = _small_ocp(scene, mode)
+    ocp = ReducedOcp(prob.coeffs, prob.constraints, prob.setup, s_nodes=guess.x[:, 0])
+    pts = ocp.points
+    carried = pts.keep.reshape(pts.n_points, pts.per_point)[:, prob.constraints.squeeze_rows()].ravel()
+    n = prob.setup.intervals
+    assert not carried[: n + 1].any()
+    assert carried[n + 1 :].all() if mode == "variable" else not carried.any()
+    res = ocp.solve(guess)
+    f_p = np.asarray(ocp._point_rows(res.raw["x"]))[prob.constraints.squeeze_rows()].ravel()
+    sq = prob.constraints.squeeze
+    assert res.success and (f_p >= sq.fp_min - 1e-6).all() and (f_p <= sq.fp_max + 1e-6).all()
+
+
 def test_the_bound_solver_built_once_serves_other_paths_and_tells_models_apart(scene):
     """A bound solved with a solver built for another path equals one from a fresh build, and a
     friction model with other cones gets its own solver (a lower bound: paper's conditions are laxer)."""

@@ -156,8 +156,9 @@ class CheckPoints:
     n, interior : N intervals and the check points inside each.
     joints : (n_points, 12) bool, the joint-speed rows each point carries (the others are dropped).
     push : whether the points carry the push rows (:mod:`dual_grasp.planning.screening`).
-    squeeze : whether the points carry the squeeze row; not for a constant f_p, whose bounds are
-        those of its one variable (the rows would be copies of them).
+    squeeze : whether the interior points carry the squeeze row; not for a constant f_p, whose bounds are
+        those of its one variable (the rows would be copies of them). The nodes never do: a node's f_p is a
+        state with those bounds (or the constant).
     """
 
     def __init__(self, coeffs: PathCoefficients, constraints: PathConstraints, n: int, interior: int,
@@ -181,6 +182,7 @@ class CheckPoints:
         keep[self.joint_rows] = joints.T
         keep[self.push_rows] = push
         keep[constraints.squeeze_rows()] = squeeze
+        keep[constraints.squeeze_rows(), : n + 1] = False
         self.keep = keep.ravel(order="F")
 
     @property

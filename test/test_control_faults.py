@@ -10,13 +10,14 @@ import math
 import numpy as np
 import pytest
 
-from dual_grasp.analysis.verdict import FAIL_SAFE, HALTED
+from dual_grasp.analysis.verdict import FAIL_SAFE, HALTED, SLIP
 from dual_grasp.app.closed_loop import run_closed_loop
 from dual_grasp.control.admittance import AdmittanceController, Peers, State
 from dual_grasp.control.filter import LowPass, lowpass
 from dual_grasp.control.gains import load_gains
 from dual_grasp.control.supervisor import HALT, Unanswered, frame_fault, peer_fault
 from dual_grasp.control.supervisor import HALTED as SUPERVISOR_HALTED
+from dual_grasp.control.supervisor import SLIP as SUPERVISOR_SLIP
 from dual_grasp.model.kinematics import Arm
 from dual_grasp.sim.driver import fidelity_profile, wrench_frame
 from dual_grasp.sim.faults import FaultSchedule
@@ -34,7 +35,7 @@ def _q(plan, s: float) -> np.ndarray:
 
 
 def test_halt_prefixes_are_the_ones_the_verdict_reads():
-    assert HALT == FAIL_SAFE and SUPERVISOR_HALTED == HALTED
+    assert HALT == FAIL_SAFE and SUPERVISOR_HALTED == HALTED and SUPERVISOR_SLIP == SLIP
 
 
 def test_lowpass_noise_and_delay():

@@ -177,6 +177,20 @@ def test_a_fail_safe_hold_without_its_stopping_state_is_not_held(plan) -> None:
         "left controller stopped fail-safe at t = 2.000 s (left wrench silent for 23.3 ms (limit 20 ms))"], v
 
 
+def test_a_stop_on_detected_slip_is_not_held(plan) -> None:
+    """A controller that stopped the path on slip it measured: the box at rest between the palms, the motion not done
+    (such a run had been judged held)."""
+    data = run_of(plan)
+    data.states = [st for st in data.states if not (st[1] == "left" and st[2] == "HOLDING")]
+    data.states += [(1.5, "left", "STOPPING", "slip: friction ratio 1.01 > 1 for 50 ms", 0.0, False),
+                    (1.7, "left", "HOLDING", "stopped at s = 0.31, holding (slip: friction ratio 1.01 > 1 for 50 ms)",
+                     0.0, False)]
+    data.states.sort()
+    v = judge(compute_metrics(data))
+    assert not v.held and v.reasons[0] == ("left controller detected slip and stopped the path at t = 1.500 s "
+                                           "(slip: friction ratio 1.01 > 1 for 50 ms)"), v
+
+
 def test_a_plan_that_no_controller_executed_is_not_held(plan) -> None:
     """Both controllers refused a plan that reached them late: the box stayed on its support, nothing moved."""
     data = run_of(plan)

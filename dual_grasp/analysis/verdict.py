@@ -17,7 +17,9 @@ The criteria (docs/recording.md, "Verdict"), each one a reason for "not held":
 5. the controllers' states were recorded but none reached EXECUTING or a later state (:data:`EXECUTED`): the plan
    was not executed (both
    controllers refused a plan that reached them too late, and the verdict had said held);
-6. the record ends before the motion does (no release recorded and the last sample more than
+6. a controller stopped the path on detected slip (STOPPING with a reason starting :data:`SLIP`): it judged from
+   its sensors that a palm slipped, and the motion was not done (a run so stopped was counted held);
+7. the record ends before the motion does (no release recorded and the last sample more than
    :data:`RECORD_SHORT` before t_e): nothing after it can be judged, and an abort or a fail-safe stop in it
    may be what was lost (a realtime recorder starved of CPU fell 7 s behind and lost everything after the
    pre-squeeze, while the controllers halted).
@@ -37,6 +39,8 @@ import the control layer, test_verdict checks that the two agree)."""
 HALTED = "halted: "
 """Reason prefix of the HOLDING that ends a fail-safe stop (``supervisor.HALTED``): a fault all the same, and what a
 record that lost the short STOPPING state still shows."""
+SLIP = "slip: "
+"""Reason prefix of a controller's stop on detected slip (``supervisor.SLIP``)."""
 
 PALM_MOTION_MM = 5.0  # mm, palm-to-box translation that the pads' deflection (~2 mm) cannot explain
 PALM_MOTION_DEG = 5.0  # deg, the same for rotation (~2° of pad twist)
@@ -92,6 +96,11 @@ def judge(m: RunMetrics) -> Verdict:
               if name == "HOLDING" and reason.startswith(HALTED) and side not in halted]
     failed += [f"{side} controller stopped fail-safe at t = {t:.3f} s ({reason})" for t, side, reason in halts]
     aborts += halts
+    slips = [(t, side, reason) for t, side, name, reason in m.transitions
+             if name == "STOPPING" and reason.startswith(SLIP)]
+    failed += [f"{side} controller detected slip and stopped the path at t = {t:.3f} s ({reason})"
+               for t, side, reason in slips]
+    aborts += slips
     if m.transitions and not aborts and not any(name in EXECUTED for _, _, name, _ in m.transitions):
         failed.append("not judged: no controller executed the plan (no EXECUTING state or later recorded; a refused "
                       "plan is in the controllers' logs)")

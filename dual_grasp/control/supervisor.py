@@ -62,6 +62,8 @@ HALT = "halt: "
 """Prefix of the reason of a fail-safe stop in progress (STOPPING), so that the other controller halts too."""
 HALTED = "halted: "
 """Prefix of the reason of the HOLDING that ends a fail-safe stop: at rest, the squeeze kept, a fault all the same."""
+SLIP = "slip: "
+"""Prefix of the reason of the controlled stop on detected slip (STOPPING): held at rest, the motion not done."""
 
 
 SWITCHED = "switched to the re-plan stamped "
@@ -587,7 +589,7 @@ class Supervisor:
         g = self.gains
         slipping = self.slip.update(t, friction_ratio > g.slip_ratio)
         if slipping and self.state == State.EXECUTING:
-            self.stop(t, f"slip: friction ratio {friction_ratio:.2f} > {g.slip_ratio:g} "
+            self.stop(t, f"{SLIP}friction ratio {friction_ratio:.2f} > {g.slip_ratio:g} "
                          f"for {g.detect_time * 1e3:.0f} ms")
         run = self.run
         crushing = self.crush.update(t, run is not None and f_p_estimated > run.fp_max + g.crush_margin)

@@ -24,6 +24,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- a C compiler for the planner's compiled kernels (optional: without one they run in CasADi's VM) -->
+  <exec_depend>build-essential</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -8,8 +8,8 @@ the coefficient table in s; a point depends on the decision variables only throu
 
 The point kernels (rows, their Jacobian and Hessian in the place) take the spline's coefficients as inputs,
 so they depend on the scene's constraints and the table's grid only, not on the path: they are built once
-per process for each such structure and, the two derivative kernels, compiled once per machine
-(:mod:`dual_grasp.planning.compiled`). The NLP's functions call them point by point.
+per process for each such structure and compiled once per machine (:mod:`dual_grasp.planning.compiled`).
+The NLP's functions call them point by point.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from dual_grasp.planning import compiled as machine_code
+from dual_grasp.planning.compiled import compiled, enabled
 from dual_grasp.planning.constraints import PathCoefficients, PathConstraints
 from dual_grasp.planning.memo import remembered
 from dual_grasp.planning.variables import FpMode
@@ -143,7 +143,6 @@ def _point_kernels(rows: ca.Function, spline: TableSpline, per_point: int) -> Po
     jac_fn = ca.Function("point_jac", [p_mx, *c_mx[:2]], [jac_sx(p_mx, ca.vec(spline.taylor(s_c, c_mx, 1)))])
     hess_fn = ca.Function("point_hess", [p_mx, lam_mx, *c_mx],
                           hess_sx(p_mx, ca.vec(spline.taylor(s_c, c_mx, 2)), lam_mx))  # fmt: skip
-    compiled = machine_code.compiled
     return PointKernels(compiled(row_fn), compiled(jac_fn), compiled(hess_fn), jac.sparsity())
 
 
@@ -217,7 +216,7 @@ class CheckPoints:
         probe = np.random.default_rng(3).uniform(0.5, 1.5, self.width + 3)
         value = np.asarray(self.rows(probe[: self.width], *probe[self.width :])).ravel()
         return (self.width, self.per_point, self.rows.n_instructions(), value.tobytes(), self.spline.knots,
-                machine_code.enabled())
+                enabled())
 
     def _each(self, kind: str, *columns: ca.MX) -> list[ca.MX]:
         """Kernel ``kind`` at every check point for the per-point ``columns`` (k, n_points): its outputs."""

@@ -438,3 +438,23 @@ def test_frame_fault_gives_the_pre_3_8_driver_frame_id():
     healthy = DriverArm(fidelity_profile("ur10e", 0), "left", QD_HW, TOOL_MASS)
     wrong = DriverArm(fidelity_profile("ur10e", 0), "left", QD_HW, TOOL_MASS, wrong_frame=True)
     assert healthy.frame_id == "left_tool0_controller" and wrong.frame_id == "left_tool0"
+
+
+@pytest.mark.parametrize("name", ["ur10e", "ideal"])
+def test_a_joint_state_is_the_arms_state_at_its_own_stamp(name: str) -> None:
+    """The physics steps both arms together; each driver stamps at its own cycle (the right arm up to 2 ms after
+    the left). The published angles are the state at the stamp, as a real arm's measurement is, so that a joint
+    moving at constant speed reads q(stamp) exactly; on ``ideal`` the stamp is the step's end and nothing moves."""
+    qd = np.array([0.5, -0.3, 0.2, 1.0, -0.8, 0.1])
+    for side in ("left", "right"):
+        drv = arm(name, side=side)
+        for k, t in enumerate((0.002, 0.004, 1.0)):
+            q_t = 0.1 + qd * t  # the state at the end of the physics step
+            stamp = drv.stamps(k, t)[0]
+            got = drv.joint_reading(q_t, qd, stamp - t)
+            np.testing.assert_allclose(got, 0.1 + qd * stamp, rtol=0, atol=1e-15)
+            if name == "ideal":
+                assert stamp == t and np.array_equal(got, q_t)
+    right = arm(name, side="right")
+    lead = right.stamps(0, 0.002)[0] - 0.002
+    assert (0.0 < lead < 0.002 + 1e-4) if name == "ur10e" else lead == 0.0

@@ -419,8 +419,8 @@ class FakeHardwareNode(Node):
             self.published += 1
             self.pub_clock.publish(cdr.encode_clock(sec, nsec))
         # each arm's driver stamps its broadcasters with its own clock (phase, jitter, gap between them)
-        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in arm.stamps(self.steps, self.stamp)]
-                  for s, arm in self.arms.items()}
+        times = {s: arm.stamps(self.steps, self.stamp) for s, arm in self.arms.items()}
+        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in times[s]] for s in self.arms}
         s_fault = self._fault_time(self.stamp)
         live = [s for s in self.arms if not self.faults.stalled(s, s_fault)]
         for s in live:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
@@ -433,7 +433,8 @@ class FakeHardwareNode(Node):
                 for s, arm in self.arms.items():
                     self.pub_scaling[s].publish(Float64(data=arm.speed_scaling))
         for s in live:
-            self.pub_js[s].publish(self._js[s].encode(*stamps[s][0], r.q[s].tolist(), r.qd[s].tolist()))
+            q = self.arms[s].joint_reading(r.q[s], r.qd[s], times[s][0] - self.stamp)
+            self.pub_js[s].publish(self._js[s].encode(*stamps[s][0], q.tolist(), r.qd[s].tolist()))
 
     def _publish_running(self) -> None:
         """robot_program_running of each driven arm on every change (transient local)."""

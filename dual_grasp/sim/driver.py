@@ -424,6 +424,18 @@ class DriverArm:
         t_js = t + self.phase + float(self._block[1][i])
         return t_js, t_js + float(self._block[2][i])
 
+    @staticmethod
+    def joint_reading(q: np.ndarray, qd: np.ndarray, lead: float) -> np.ndarray:
+        """(6,) rad, the joint angles published with a stamp ``lead`` s after the end of the physics step that gave
+        ``q``, ``qd`` (6,): the arm's state at that instant, q + q̇·lead.
+
+        The physics steps both arms together, while each driver stamps at its own cycle (:meth:`stamps`: the right
+        arm ``phase`` later). A real arm's stamp is the time of its measurement; readings stamped up to 2 ms late
+        without moving the state put one controller's plan clock that far ahead of the other's, and the palms,
+        moving along their normals, then squeezed 1.7 N RMS off the plan (0.56 N with the state moved).
+        """
+        return q + qd * lead
+
     # ----------------------------------------------------------------------------------------- sensor
     def wrench_reading(self, t: float, true_wrench: np.ndarray, R_0tcp: np.ndarray) -> np.ndarray:
         """The F/T wrench the driver publishes at time ``t``.

@@ -451,8 +451,7 @@ def test_a_joint_state_is_the_arms_state_at_its_own_stamp(name: str) -> None:
         for k, t in enumerate((0.002, 0.004, 1.0)):
             q_t = 0.1 + qd * t  # the state at the end of the physics step
             stamp = drv.stamps(k, t)[0]
-            assert drv.lead(k, t) == stamp - t
-            got = drv.joint_reading(q_t, qd, drv.lead(k, t))
+            got = drv.joint_reading(q_t, qd, stamp - t)
             np.testing.assert_allclose(got, 0.1 + qd * stamp, rtol=0, atol=1e-15)
             if name == "ideal":
                 assert stamp == t and np.array_equal(got, q_t)

@@ -168,6 +168,7 @@ class FakeHardwareNode(Node):
         self.planned = False  # the first plan came (later ones are ignored)
         self.t_release = np.inf
         self._qd = {s: np.zeros(6) for s in SIDES}
+        self._lead = {s: 0.0 for s in driven}  # s, how much later than the physics each arm stamped its last readings
         self._answered = {s: False for s in driven}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK_TOPIC, 10)
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states_topic(s), qos_profile_sensor_data)
@@ -341,9 +342,8 @@ class FakeHardwareNode(Node):
         except (ValueError, struct.error):
             qd = np.zeros(0)
         self._qd[side] = qd if qd.shape == (6,) and np.all(np.isfinite(qd)) else np.zeros(6)
-        arm = self.arms[side]
-        # the arms' clock, sim time: a command answers the last readings, which its arm stamped lead s after their step
-        arm.cmd(self.sim.t + arm.lead(max(self.steps - 1, 0), self.stamp), self._qd[side])
+        # the arms' clock, sim time: a command answers the last readings, and cannot act before their stamp
+        self.arms[side].cmd(self.sim.t + self._lead[side], self._qd[side])
         self._answered[side] = True
         if self.mode == "lockstep" and self.started and self._all_answered() and not self.paused:
             self._step()
@@ -421,8 +421,9 @@ class FakeHardwareNode(Node):
             self.published += 1
             self.pub_clock.publish(cdr.encode_clock(sec, nsec))
         # each arm's driver stamps its broadcasters with its own clock (phase, jitter, gap between them)
-        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in arm.stamps(self.steps, self.stamp)]
-                  for s, arm in self.arms.items()}
+        times = {s: arm.stamps(self.steps, self.stamp) for s, arm in self.arms.items()}
+        stamps = {s: [cdr.split_ns(round(x * 1e9)) for x in times[s]] for s in self.arms}
+        self._lead = {s: times[s][0] - self.stamp for s in self.arms}
         s_fault = self._fault_time(self.stamp)
         live = [s for s in self.arms if not self.faults.stalled(s, s_fault)]
         for s in live:  # wrenches first: a controller stepping on its joint state sees fresh wrenches
@@ -435,7 +436,7 @@ class FakeHardwareNode(Node):
                 for s, arm in self.arms.items():
                     self.pub_scaling[s].publish(Float64(data=arm.speed_scaling))
         for s in live:
-            q = self.arms[s].joint_reading(r.q[s], r.qd[s], self.arms[s].lead(self.steps, self.stamp))
+            q = self.arms[s].joint_reading(r.q[s], r.qd[s], self._lead[s])
             self.pub_js[s].publish(self._js[s].encode(*stamps[s][0], q.tolist(), r.qd[s].tolist()))
 
     def _publish_running(self) -> None:

@@ -424,16 +424,11 @@ class DriverArm:
         t_js = t + self.phase + float(self._block[1][i])
         return t_js, t_js + float(self._block[2][i])
 
-    def lead(self, k: int, t: float) -> float:
-        """s, how much later than the end ``t`` of physics step ``k`` this arm stamps its joint state (:meth:`stamps`):
-        the instant its readings describe (:meth:`joint_reading`) and before which a command answering them cannot
-        act (:meth:`cmd`)."""
-        return self.stamps(k, t)[0] - t
-
     @staticmethod
     def joint_reading(q: np.ndarray, qd: np.ndarray, lead: float) -> np.ndarray:
         """(6,) rad, the joint angles published with a stamp ``lead`` s after the end of the physics step that gave
-        ``q``, ``qd`` (6,): the arm's state at that instant, q + q̇·lead.
+        ``q``, ``qd`` (6,): the arm's state at that instant, q + q̇·lead (lead = the joint-state stamp of
+        :meth:`stamps` minus the step's end; a command answering these readings cannot act before it either).
 
         The physics steps both arms together, while each driver stamps at its own cycle (:meth:`stamps`: the right
         arm ``phase`` later). A real arm's stamp is the time of its measurement; readings stamped up to 2 ms late

@@ -246,20 +246,18 @@ def main() -> None:
             print(f"  refused, e.g. ({refused[0]['path']} {refused[0]['mode']}, T = {refused[0]['at']:.2f} s, mass × "
                   f"{refused[0]['mass']:g}): {refused[0]['refused']}")
     print("\ntargets (wall time; CPU time in brackets, the better guide on a shared machine):")
-    fresh_w, fresh_c = [r["total_s"] for r in ok], [r["cpu_s"] for r in ok]
     done = [r for r in reps if "refused" not in r]
-    got = {"fresh median": (statistics.median(fresh_w), statistics.median(fresh_c)),
-           "fresh worst": (max(fresh_w), max(fresh_c))}  # fmt: skip
-    for mode in MODES:  # the same targets for each f_p mode alone
-        wall, cpu = [r["total_s"] for r in ok if r["mode"] == mode], [r["cpu_s"] for r in ok if r["mode"] == mode]
-        if wall:
-            got[f"fresh median, {mode}"] = (statistics.median(wall), statistics.median(cpu))
-            got[f"fresh worst, {mode}"] = (max(wall), max(cpu))
+    got: dict[str, tuple[float, float, float]] = {}  # name -> (wall, CPU, target), s
+    # the fresh-plan targets over all plans, then for each f_p mode alone
+    for label, group in (("", ok), *((f", {mode}", [r for r in ok if r["mode"] == mode]) for mode in MODES)):
+        if group:
+            wall, cpu = [r["total_s"] for r in group], [r["cpu_s"] for r in group]
+            got[f"fresh median{label}"] = (statistics.median(wall), statistics.median(cpu), TARGETS["fresh median"])
+            got[f"fresh worst{label}"] = (max(wall), max(cpu), TARGETS["fresh worst"])
     if done:
         got["re-plan median"] = (statistics.median(r["total_s"] for r in done),
-                                 statistics.median(r["cpu_s"] for r in done))
-    for name, (wall, cpu) in got.items():
-        limit = TARGETS[name.split(",")[0]]
+                                 statistics.median(r["cpu_s"] for r in done), TARGETS["re-plan median"])
+    for name, (wall, cpu, limit) in got.items():
         verdict = "met" if cpu <= limit else "missed"
         print(f"  {name:<24} {wall:6.3f} s ({cpu:.3f} s CPU)  target <= {limit:g} s: {verdict}")
     if args.json:

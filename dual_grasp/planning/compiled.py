@@ -75,8 +75,8 @@ def compiled(f: ca.Function) -> ca.Function:
                                timeout=120)  # fmt: skip
                 os.replace(out, lib)  # atomic: a process compiling the same kernel at once finds a whole library
         except (OSError, subprocess.SubprocessError) as exc:
-            detail = exc.stderr.decode(errors="replace").strip().splitlines()[:1] if isinstance(
-                exc, subprocess.CalledProcessError) and exc.stderr else [str(exc)]  # fmt: skip
-            _warn_once(f"compiling {f.name()} failed ({detail[0] if detail else exc})")
+            stderr = exc.stderr if isinstance(exc, subprocess.CalledProcessError) and exc.stderr else b""
+            lines = stderr.decode(errors="replace").strip().splitlines()
+            _warn_once(f"compiling {f.name()} failed ({lines[0] if lines else exc})")
             return f
     return ca.external(f.name(), str(lib))

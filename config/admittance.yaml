@@ -23,6 +23,9 @@ crush_margin: 5.0                 # N, measured internal force above the plan's 
                                   #   stop the path and ease the squeeze to the static holding minimum
 ft_cutoff: 40.0                   # Hz, first-order low-pass on both F/T readings (noise 1 N -> 0.5 N);
                                   #   its 4 ms delay adds to the driver's 4 ms latency + 10 ms lag (docs/control.md)
+tool_mass: 0.3                    # kg, palm + pad below each F/T sensor: the sensor reads the contact force minus
+                                  #   this times the palm's acceleration (2 N at 6 m/s^2); the planned acceleration
+                                  #   times this is added back (0: off). Weigh the palm, or take it from CAD
 halt_time: 0.3                    # s, fail-safe stop (partner or robot fault): the plan clock ramps linearly to
                                   #   rest in this, as a UR protective stop brakes (stop_time of the fake hardware)
 partner_timeout: 0.02             # s, the other controller silent this long (its 500 Hz commands and its state) is

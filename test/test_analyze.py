@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
+from dual_grasp.model.palms import TOOL_MASS
 from dual_grasp.model.path import motion_path, rot_xyz
 from dual_grasp.model.scene import load_scene
 from dual_grasp.planning import PlanOptions, plan_grasp
@@ -115,7 +116,9 @@ def synthesize(plan, file: Path, *, ground_truth: bool) -> dict:
         f_l = _interp(t, s.t, getattr(s, f"f_{side}")) * SCALE[side](tau)[:, None]  # F_l, known
         f0 = np.einsum("nij,nj->ni", R0l, f_l)
         Tp = np.array([arm.fk(qi) for qi in q])
-        ft = -np.einsum("nji,nj->ni", Tp[:, :3, :3], f0)  # environment on tool, palm frame
+        a = np.gradient(np.gradient(Tp[:, :3, 3], t, axis=0), t, axis=0)
+        # environment on tool, palm frame, less what the tool's inertia takes (the sensor sits above the palm)
+        ft = -np.einsum("nji,nj->ni", Tp[:, :3, :3], f0 + TOOL_MASS * a)
         raw[side] = {"q": q, "f_l": f_l, "Tp": Tp}
         names = [f"{side}_{j}" for j in UR10E_JOINT_NAMES]
         for k, ns in enumerate(stamps.tolist()):
@@ -225,13 +228,15 @@ def test_analyze_ft_only_bag_with_plan_file(plan, tmp_path: Path) -> None:
     for side in ("left", "right"):
         e_max, e_med = expected_eps(plan, raw, side)
         assert m["palms"][side]["source"] == f"/{side}/force_torque_sensor_broadcaster/wrench"
-        assert m["palms"][side]["eps_max"] == pytest.approx(e_max, abs=1e-6)
-        assert m["palms"][side]["eps_med"] == pytest.approx(e_med, abs=1e-6)
+        # the tool's inertia is added back at the palm acceleration the analysis differentiates from the joint
+        # states (Savitzky-Golay) and the test by central differences: left out, eps_max would be 0.12 % off
+        assert m["palms"][side]["eps_max"] == pytest.approx(e_max, abs=2e-3)
+        assert m["palms"][side]["eps_med"] == pytest.approx(e_med, abs=2e-3)
         assert m["palms"][side]["slip_mm"] is None
     msk = (raw["t"] >= 0) & (raw["t"] <= plan.t_e)
     model = _interp(raw["t"][msk], plan.samples.t, plan.samples.f_left + plan.samples.f_right)
     err = raw["left"]["f_l"][msk] + raw["right"]["f_l"][msk] - model
-    assert m["net_force_rms"] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).tolist(), abs=1e-6)
+    assert m["net_force_rms"] == pytest.approx(np.sqrt(np.mean(err**2, axis=0)).tolist(), abs=1e-4)
     assert m["verdict"]["held"] is True
     assert "palm-to-box motion not checked (no object pose recorded)" in m["verdict"]["reasons"]
 

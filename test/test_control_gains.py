@@ -30,6 +30,7 @@ KEYS = {
     "detect_time": -0.05,
     "crush_margin": 0.0,
     "ft_cutoff": 0.0,
+    "tool_mass": -0.1,
     "halt_time": -0.3,
     "partner_timeout": 0.0,
     "handback_delay": -0.01,

@@ -26,11 +26,12 @@ def _wrench(f_n: float, f_t: float = 0.0) -> np.ndarray:
 
 
 class Driver:
-    """Steps one left controller with perfect tracking (q from the plan at the executed s)."""
+    """Steps one left controller with perfect tracking (q from the plan at the executed s) on given contact loads:
+    a sensor with no tool below it, so the controller adds no tool inertia (``tool_mass`` 0)."""
 
-    def __init__(self, scene, plan, gains=None) -> None:
+    def __init__(self, scene, plan) -> None:
         self.plan = plan
-        self.gains = gains or load_gains()
+        self.gains = dataclasses.replace(load_gains(), tool_mass=0.0)
         self.ctrl = AdmittanceController("left", scene, Arm.from_setup(scene.left), self.gains, plan, t_start=0.0)
         self.t = -DT
         self.s = 0.0

@@ -8,9 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from dual_grasp.analysis.run import palm_accelerations
 from dual_grasp.app.closed_loop import hold_plan, run_closed_loop
 from dual_grasp.errors import ConfigError, DualGraspError
 from dual_grasp.model.kinematics import UR10E_DH, Arm
+from dual_grasp.model.palms import TOOL_MASS, tool_inertia
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.scene import SIDES
 from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
@@ -186,3 +188,40 @@ def test_simulator_warning_is_a_project_error():
 
     assert sim.SimulatorWarning is SimulatorWarning
     assert issubclass(SimulatorWarning, DualGraspError) and issubclass(SimulatorWarning, RuntimeError)
+
+
+def test_ft_readings_carry_the_tool_inertia_that_tool_inertia_puts_back(scene, plan):
+    """Palms shaken in free air: the payload-compensated reading is the tool's inertia alone, and adding
+    tool_inertia at the palm acceleration differentiated from the poses (as the analysis does) cancels it."""
+    sim = _sim(scene, plan)
+    assert sim.tool("left")[0] == pytest.approx(TOOL_MASS) and sim.tool("right")[0] == pytest.approx(TOOL_MASS)
+    arms = {side: Arm.from_setup(scene.robot(side)) for side in SIDES}
+    w = 2 * np.pi * 4.0  # 4 Hz, 5 mm: up to 3.2 m/s² along the palm's x and z
+    t, p, R, f = [], {s: [] for s in SIDES}, {s: [] for s in SIDES}, {s: [] for s in SIDES}
+    for k in range(700):
+        r = sim.readings()
+        qd = {}
+        for side in SIDES:
+            T, J = arms[side].fk_jacobian(r.q[side])
+            back = -0.1 * T[:3, 2] if k < 100 else np.zeros(3)  # 20 mm off the box first, then shake
+            tk = max(k - 100, 0) * sim.dt
+            shake = 0.005 * w * np.cos(w * tk) * (T[:3, 0] + T[:3, 2]) if k >= 100 else np.zeros(3)
+            qd[side] = np.linalg.solve(J, np.concatenate([back + shake, np.zeros(3)]))
+        r = sim.step(qd["left"], qd["right"])
+        if k >= 150:
+            t.append(r.t)
+            for side in SIDES:
+                P = sim.palm_pose(side)
+                p[side].append(P[:3, 3])
+                R[side].append(P[:3, :3])
+                f[side].append(r.wrench[side][:3])
+    t = np.array(t)
+    for side in SIDES:
+        assert not np.any(r.contact_wrench[side]), "the palm is off the box"
+        Rs, reading = np.array(R[side]), np.array(f[side])
+        a = palm_accelerations(t, np.array(p[side]))
+        rest = reading + tool_inertia(Rs, a, TOOL_MASS)[:, :3]
+        inner = slice(20, -20)  # the Savitzky-Golay window's ends
+        rms = np.sqrt(np.mean(reading[inner] ** 2))
+        assert rms > 0.4, "shaking the tool loads its sensor"
+        assert np.sqrt(np.mean(rest[inner] ** 2)) < 0.05 * rms

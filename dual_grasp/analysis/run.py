@@ -35,6 +35,7 @@ from dual_grasp.analysis.tables import PlanSummary, summarize
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.friction import cone_ratio, friction_model, sliding_weights, torsional_mu
 from dual_grasp.model.kinematics import UR10E_JOINT_NAMES, Arm
+from dual_grasp.model.palms import TOOL_MASS, tool_inertia
 from dual_grasp.model.path import rot_xyz
 from dual_grasp.model.plan import SAMPLE_FIELDS, SCHEMA, SIDES, Plan, PlanSamples
 from dual_grasp.model.rotations import continuous_quats, pose_distance
@@ -65,6 +66,7 @@ class RunData:
     contact : side → (t, (n, 6) palm-on-object wrench [f N, t N m] in F_0 about the contact point) from the
         simulator; (n, 3) when only the force is known.
     ft : side → (t, (n, 6) UR-convention F/T reading [f N, t N m] in the palm frame).
+    tool_mass : kg, mass below each F/T sensor, whose inertia the readings carry (the controllers' ``tool_mass``).
     true_slip : side → (t, (n, 2) [mm, deg]) contact-against-box slip since s = 0, where the simulator's
         ground truth is known (``dual-grasp simulate``); a bag does not carry it.
     states : AdmittanceState records (t, side, state_name, reason, friction_ratio, slip_detected), with
@@ -79,6 +81,7 @@ class RunData:
     ft: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     true_slip: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     states: list[tuple[float, str, str, str, float, bool | None]] = field(default_factory=list)
+    tool_mass: float = TOOL_MASS
     recovered: bool = False
     switched_at: list[float] = field(default_factory=list)  # s, where re-plans were spliced into ``plan``
 
@@ -221,7 +224,11 @@ def palm_poses(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, str] | None:
-    """(t, (n, 3) palm-on-object force in F_l, source topic) or None when nothing was recorded."""
+    """(t, (n, 3) palm-on-object force in F_l, source topic) or None when nothing was recorded.
+
+    The simulator's contact wrench where it was recorded; else the F/T readings with the inertia of the tool
+    below the sensor added back at the palm's measured acceleration (:func:`palm_accelerations`).
+    """
     R_bl = data.plan.params.R_bl
     if side in data.contact:
         t, w0 = data.contact[side]
@@ -231,7 +238,9 @@ def measured_forces(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray, s
         t, w = data.ft[side]
         tp, Tp = palm_poses(data, side)
         R0p = _sample_rotations(tp, Tp, t)
-        f0 = -np.einsum("nij,nj->ni", R0p, w[:, :3])  # env-on-tool in the palm frame → palm-on-object in F_0
+        a = _sample_linear(tp, palm_accelerations(tp, Tp[:, :3, 3]), t)
+        # env-on-tool in the palm frame, the tool's inertia added back (tool_inertia) → palm-on-object in F_0
+        f0 = -np.einsum("nij,nj->ni", R0p, w[:, :3] + tool_inertia(R0p, a, data.tool_mass)[:, :3])
         src = wrench_topic(side)
     else:
         return None
@@ -251,10 +260,29 @@ def contact_torsion(data: RunData, side: str) -> tuple[np.ndarray, np.ndarray] |
     return t, np.einsum("ni,ni->n", z_l, w0[:, 3:])
 
 
-# ----------------------------------------------------------------------------- metrics
 def _savgol_window(n: int, dt: float, span: float = 0.04) -> int:
     w = max(5, int(round(span / dt)) | 1)
     return min(w, n - 1 if n % 2 == 0 else n)
+
+
+def palm_accelerations(t: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(n, 3) m/s² accelerations of measured positions p (n, 3) m at times t (n,) s.
+
+    Savitzky-Golay second derivative (cubic, 40 ms window, zero phase) on a uniform grid at the median
+    period, interpolated back to t; zeros for fewer than 5 samples.
+    """
+    if len(t) < 5:
+        return np.zeros_like(p)
+    dt = float(np.median(np.diff(t)))
+    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    w = _savgol_window(len(tu), dt)
+    if w < 5:
+        return np.zeros_like(p)
+    a = savgol_filter(_sample_linear(t, p, tu), w, 3, deriv=2, delta=dt, axis=0)
+    return _sample_linear(tu, a, t)
+
+
+# ----------------------------------------------------------------------------- metrics
 
 
 def object_kinematics(t: np.ndarray, T: np.ndarray) -> dict[str, np.ndarray]:

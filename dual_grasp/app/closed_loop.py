@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dual_grasp.analysis.run import palm_accelerations
 from dual_grasp.control.admittance import AdmittanceController, Command, Peers, State
 from dual_grasp.control.filter import LowPass
 from dual_grasp.control.gains import AdmittanceGains, load_gains
@@ -24,7 +25,7 @@ from dual_grasp.control.supervisor import Unanswered, is_fail_safe
 from dual_grasp.model.friction import FRICTION_MODELS, cone_ratio, sliding_weights, torsional_mu
 from dual_grasp.model.grasp import contact_forces
 from dual_grasp.model.kinematics import UR10E_DH, Arm
-from dual_grasp.model.palms import palm_motion
+from dual_grasp.model.palms import palm_motion, tool_inertia
 from dual_grasp.model.path import ObjectMotion, rot_xyz
 from dual_grasp.model.plan import SCHEMA, Plan
 from dual_grasp.model.rotations import pose_distance
@@ -47,7 +48,8 @@ class ClosedLoopResult:
     t_start, t_e : s, start and duration of the plan executed (after a switch: the switch time + the re-plan's).
     s : (k,) path parameter executed (left controller).
     state : (k, 2) controller states [left, right] (``State`` values).
-    f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor, low-passed as the controllers do.
+    f_n : (k, 2) N, pushing normal force measured by each palm's F/T sensor, low-passed as the controllers do, with
+        the tool's inertia added back at the palm's acceleration (as ``dual-grasp analyze`` does with a bag).
     f_n_true : (k, 2) N, ground-truth pushing normal force of each contact (simulator contact wrench).
     f_n_plan : (k, 2) N, planned pushing normal force |f_N| at the executed s.
     f_p_est : (k,) N, internal force estimated by the left controller (eq 9).
@@ -217,6 +219,10 @@ def run_closed_loop(
     q_all = np.zeros((steps, 2, 6))
     qd_all = np.zeros((steps, 2, 6))
     cw_all = np.zeros((steps, 2, 6))
+    ft_raw = np.zeros((steps, 2, 3))  # F/T force readings, palm frame
+    palm_R = np.zeros((steps, 2, 3, 3))
+    palm_p = np.zeros((steps, 2, 3))
+    normal = np.zeros((steps, 3))
     transitions: list[tuple[int, int, int, str]] = []
     notes: list[str] = []
     plan_fn = {id(p): np.stack([p.samples.f_left[:, 2], -p.samples.f_right[:, 2]], axis=1)
@@ -347,12 +353,12 @@ def run_closed_loop(
         tau = min(max(readings.t - t_start - t0, 0.0), run_plan.t_e)
         i = min(int(round(tau / run_plan.dt)), len(run_plan.samples) - 1)
         f_n_plan[k] = np.abs(plan_fn[id(run_plan)][i])
-        fn_ft = np.zeros(2)
+        normal[k] = R_0l[:, 2]
         for j, side in enumerate(SIDES):
             P = sim.palm_pose(side)
-            f0 = -(P[:3, :3] @ measured[side][:3])  # palm on object as the F/T sensor reads it, F_0
+            palm_R[k, j], palm_p[k, j] = P[:3, :3], P[:3, 3]
+            ft_raw[k, j] = measured[side][:3]
             sign = 1.0 if side == "left" else -1.0
-            fn_ft[j] = sign * float(R_0l[:, 2] @ f0)
             cw = readings.contact_wrench[side]
             q_all[k, j], qd_all[k, j], cw_all[k, j] = readings.q[side], readings.qd[side], cw
             fl = R_0l.T @ cw[:3]
@@ -366,7 +372,12 @@ def run_closed_loop(
                 slip[k, j] = (sl[0] * 1e3, math.degrees(sl[1]))
                 d, ang = pose_distance(palm_ref[side], np.linalg.inv(T_b) @ P)
                 palm[k, j] = (d * 1e3, math.degrees(ang))
-        f_n[k] = ft_filter.update(fn_ft, dt)
+    for j, side in enumerate(SIDES):
+        reading = ft_raw[:, j] + tool_inertia(palm_R[:, j], palm_accelerations(t, palm_p[:, j]), gains.tool_mass)[:, :3]
+        f0 = -np.einsum("kij,kj->ki", palm_R[:, j], reading)
+        f_n[:, j] = (1.0 if side == "left" else -1.0) * np.einsum("ki,ki->k", normal, f0)
+    for k in range(steps):
+        f_n[k] = ft_filter.update(f_n[k], dt)
     switched = tuple(tuple(ts - t_start for ts in ctrl[side].switched_at) for side in SIDES)
     if running[1] is not plan:
         t_e = running[0] + running[1].t_e

@@ -6,10 +6,11 @@ Per step (docs/control.md):
    robots and the other controller (:class:`~dual_grasp.control.supervisor.Peers`) and gives the
    setpoint: desired palm pose/twist of this robot and the desired internal wrench
    h_pd = [f_p·n; 0] (pre-squeeze: ramped f_p(0) at the start pose);
-2. the F/T readings of both palms, low-passed (:mod:`~dual_grasp.control.filter`) and tared, become
-   the internal wrench h_p = V†·h_{l,r} (eq 9, :mod:`~dual_grasp.control.wrench`); before the pre-squeeze
-   the readings at rest are checked against the expected palm load and tared, during it the measured
-   normal forces must not go the other way (sign);
+2. the F/T readings of both palms, low-passed (:mod:`~dual_grasp.control.filter`), tared and with the
+   tools' inertia at the planned palm accelerations added back (``tool_mass``), become the internal
+   wrench h_p = V†·h_{l,r} (eq 9, :mod:`~dual_grasp.control.wrench`); before the pre-squeeze the
+   readings at rest are checked against the expected palm load and tared, during it the measured normal
+   forces must not go the other way (sign);
 3. Δh_p = h_pd − h_p, signed for this robot (the right palm carries −f_p, −t_p, eq 10), rotated
    into the desired palm frame, drives the admittance law (eqs 31-32, :mod:`~dual_grasp.control.law`);
 4. commanded twist plus pose feedback, q̇_c = J(q)⁻¹ξ (eq 34) scaled down uniformly to the hardware
@@ -47,6 +48,7 @@ from dual_grasp.control.supervisor import (
 )
 from dual_grasp.control.wrench import estimate_wrench
 from dual_grasp.model.friction import cone_ratio, sliding_weights
+from dual_grasp.model.palms import tool_inertia
 from dual_grasp.model.plan import Plan
 from dual_grasp.model.scene import SIDES, Scene
 
@@ -377,7 +379,12 @@ class AdmittanceController:
         # the other palm's orientation is its desired one: this node does not receive the other robot's joints
         R_m = T_m[:3, :3]
         R_l, R_r = (R_m, ref.R_other) if self.side == "left" else (ref.R_other, R_m)
-        est = estimate_wrench(filtered["left"], filtered["right"], R_l, R_r, ref.r_BEl, ref.r_BEr)
+        # the sensors carry the tools' inertia: the planned palm accelerations put it back (the driver removes
+        # only the weight)
+        a_l, a_r = (ref.a, ref.a_other) if self.side == "left" else (ref.a_other, ref.a)
+        m = self.gains.tool_mass
+        est = estimate_wrench(filtered["left"] + tool_inertia(R_l, a_l, m),
+                              filtered["right"] + tool_inertia(R_r, a_r, m), R_l, R_r, ref.r_BEl, ref.r_BEr)
         f_p, t_p = est.h_p[:3], est.h_p[3:]
         R_0l = ref.R_0l
         x, f_n = est.contact_loads(R_0l)
@@ -463,7 +470,7 @@ class AdmittanceController:
         w = xi_o[3:]
         z = np.zeros(3)
         return dataclasses.replace(ref, p=T_o[:3, 3] + arm, R=R_o @ R_rel, v=xi_o[:3] + np.cross(w, arm), w=w,
-                                   a=z, wd=z, R_other=R_o)
+                                   a=z, wd=z, R_other=R_o, v_other=xi_o[:3], a_other=z)
 
     def _blind_follow(self) -> np.ndarray:
         """(6,) rad/s: this palm moved rigidly with the other palm's measured twist, at this arm's newest joint

@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from dual_grasp.errors import ConfigError
+from dual_grasp.model.palms import TOOL_MASS
 from dual_grasp.resources import config_path, read_yaml
 
 Kind = Literal["number", "diagonal", "pair"]
@@ -128,6 +129,9 @@ GAINS: tuple[Gain, ...] = (
          "estimated internal force above the plan's fp_max by more than this is crushing"),
     Gain("ft_cutoff", "ft_cutoff", "number", 40.0, "Hz", 0.0, True,
          "corner of the first-order low-pass on both F/T readings (delay 1/(2 pi this) at low frequency)"),
+    Gain("tool_mass", "tool_mass", "number", TOOL_MASS, "kg", 0.0, False,
+         "mass below each F/T sensor (palm + pad): its inertia times the planned palm acceleration is added "
+         "back to the readings (0: no compensation)"),
     Gain("halt_time", "halt_time", "number", 0.3, "s", 0.0, True,
          "fail-safe stop: the plan clock (or the last joint command) ramps linearly to rest in this"),
     Gain("partner_timeout", "partner_timeout", "number", 0.02, "s", 0.0, True,
@@ -173,6 +177,8 @@ class AdmittanceGains:
     detect_time : s, how long slipping or crushing must last before the controller reacts.
     crush_margin : N, measured internal force above the plan's fp_max by more than this is crushing.
     ft_cutoff : Hz, corner frequency of the F/T low-pass (:mod:`~dual_grasp.control.filter`).
+    tool_mass : kg, mass below each F/T sensor (palm + pad), whose inertia the readings carry
+        (:func:`~dual_grasp.model.palms.tool_inertia`).
     halt_time : s, duration of a fail-safe stop (the UR protective stop's ``stop_time``).
     partner_timeout : s, silence of the other controller's state that is a fault.
     handback_delay : s, the right controller waits this much longer than ``partner_timeout`` before it stops a
@@ -200,6 +206,7 @@ class AdmittanceGains:
     detect_time: float = _shipped("detect_time")
     crush_margin: float = _shipped("crush_margin")
     ft_cutoff: float = _shipped("ft_cutoff")
+    tool_mass: float = _shipped("tool_mass")
     halt_time: float = _shipped("halt_time")
     partner_timeout: float = _shipped("partner_timeout")
     handback_delay: float = _shipped("handback_delay")

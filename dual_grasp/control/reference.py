@@ -6,7 +6,7 @@ Per control step only interpolation on the plan's uniform grid is left (O(1) ind
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,7 @@ class PalmSample:
     v, w : (3,) m/s, rad/s desired palm twist.
     a, wd : (3,) m/s², rad/s² desired palm twist derivative.
     R_other : (3, 3) desired orientation of the other palm (rotates its F/T reading to F_0).
+    v_other, a_other : (3,) m/s, m/s² desired velocity and acceleration of the other palm (its tool's inertia).
     r_BEl, r_BEr : (3,) m contact centres relative to B.
     R_0l : (3, 3) F_l axes in F_0.
     sd, sdd : planned path speed ṡ (1/s) and acceleration s̈ (1/s²).
@@ -48,6 +49,8 @@ class PalmSample:
     r_BEl: np.ndarray
     r_BEr: np.ndarray
     R_0l: np.ndarray
+    v_other: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    a_other: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sd: float = 0.0
     sdd: float = 0.0
 
@@ -55,7 +58,8 @@ class PalmSample:
         """The same pose, forces and frames with zero twist, twist derivative and path speed."""
         z = np.zeros(3)
         return PalmSample(s=self.s, f_p=self.f_p, n=self.n, p=self.p, R=self.R, v=z, w=z, a=z, wd=z,
-                          R_other=self.R_other, r_BEl=self.r_BEl, r_BEr=self.r_BEr, R_0l=self.R_0l)
+                          R_other=self.R_other, r_BEl=self.r_BEl, r_BEr=self.r_BEr, R_0l=self.R_0l, v_other=z,
+                          a_other=z)
 
     def time_scaled(self, rate: float, drate: float) -> PalmSample:
         """This sample followed at path-time rate λ = ``rate`` (1) changing at λ̇ = ``drate`` (1/s).
@@ -67,6 +71,7 @@ class PalmSample:
         return PalmSample(s=self.s, f_p=self.f_p, n=self.n, p=self.p, R=self.R, v=rate * self.v, w=rate * self.w,
                           a=rate * rate * self.a + drate * self.v, wd=rate * rate * self.wd + drate * self.w,
                           R_other=self.R_other, r_BEl=self.r_BEl, r_BEr=self.r_BEr, R_0l=self.R_0l,
+                          v_other=rate * self.v_other, a_other=rate * rate * self.a_other + drate * self.v_other,
                           sd=rate * self.sd, sdd=rate * rate * self.sdd + drate * self.sd)
 
 
@@ -114,6 +119,8 @@ class PlanReference:
         self.a = own.twist_dot[:, :3].copy()
         self.wd = own.twist_dot[:, 3:].copy()
         self.R_other = oth.T[:, :3, :3].copy()
+        self.v_other = oth.twist[:, :3].copy()
+        self.a_other = oth.twist_dot[:, :3].copy()
         self.qd = np.asarray(smp.qd_left if side == "left" else smp.qd_right, dtype=float)
         self.r_BEl = R @ scene.r_BE("left")
         self.r_BEr = R @ scene.r_BE("right")
@@ -144,6 +151,8 @@ class PlanReference:
             a=c0 * self.a[i] + c1 * self.a[j],
             wd=c0 * self.wd[i] + c1 * self.wd[j],
             R_other=self.R_other[k],
+            v_other=c0 * self.v_other[i] + c1 * self.v_other[j],
+            a_other=c0 * self.a_other[i] + c1 * self.a_other[j],
             r_BEl=self.r_BEl[k],
             r_BEr=self.r_BEr[k],
             R_0l=self.R_0l[k],

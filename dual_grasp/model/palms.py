@@ -15,6 +15,9 @@ from dual_grasp.model.grasp import cross
 from dual_grasp.model.path import ObjectMotion
 from dual_grasp.model.scene import Scene
 
+TOOL_MASS = 0.3
+"""kg, the shipped palm disc and pad below each F/T sensor (the simulator's ``palm_mass`` + ``pad_mass``)."""
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PalmMotion:
@@ -52,3 +55,26 @@ def palm_motion(scene: Scene, side: str, motion: ObjectMotion) -> PalmMotion:
     v = motion.rd + cross(w, p)
     a = motion.rdd + cross(motion.omegad, p) + cross(w, cross(w, p))
     return PalmMotion(T=T, twist=np.concatenate([v, w], axis=1), twist_dot=np.concatenate([a, motion.omegad], axis=1))
+
+
+def tool_inertia(R_palm: np.ndarray, a_palm: np.ndarray, tool_mass: float) -> np.ndarray:
+    """The part of an F/T reading that the tool's own inertia takes away: add it to recover the contact wrench.
+
+    The sensor carries the palm and pad below it (mass ``tool_mass``); accelerating them at ``a_palm`` takes
+    m·a of the contact force, so the sensor reads ``f_env − m·R_palmᵀ·a`` (the driver's payload compensation
+    removes only the weight). The tool's centre of mass is taken at the TCP and its rotational inertia is left
+    out: for the shipped palm (:data:`TOOL_MASS`, COM 3.3 mm behind the contact face, 2.5e-4 kg m²) both are
+    below 0.01 N m.
+
+    Parameters
+    ----------
+    R_palm : (..., 3, 3) palm (tool) orientation in F_0.
+    a_palm : (..., 3) m/s², acceleration of the palm's contact centre in F_0.
+    tool_mass : kg, mass below the sensor (palm + pad).
+
+    Returns
+    -------
+    (..., 6) [N, N m] in the reading's convention (tool frame, about the TCP); the torque part is zero.
+    """
+    f = tool_mass * np.einsum("...ji,...j->...i", R_palm, a_palm)
+    return np.concatenate([f, np.zeros_like(f)], axis=-1)

@@ -150,11 +150,21 @@ class Simulator:
         SimulatorWarning
             When MuJoCo reports any warning during the step (the model left its valid regime).
         """
-        ctrl = self.data.ctrl
-        ctrl[self._act["left"]] = qd_left
-        ctrl[self._act["right"]] = qd_right
-        mujoco.mj_step(self.model, self.data)
+        d = self.data
+        d.ctrl[self._act["left"]] = qd_left
+        d.ctrl[self._act["right"]] = qd_right
+        qvel = d.qvel.copy()
+        mujoco.mj_step(self.model, d)
         self.check_warnings()
+        # MuJoCo's force sensors take the tools' inertia at qacc, the acceleration before the implicit damping of
+        # the velocity actuators: with these stiff servos 3-14 times the velocity change that happens (1.9 times
+        # the tool's inertia below 40 Hz). Evaluated again at the step's realised acceleration, which is what a
+        # real sensor feels.
+        qacc = d.qacc.copy()
+        d.qacc[:] = (d.qvel - qvel) / self.dt
+        mujoco.mj_rnePostConstraint(self.model, d)
+        mujoco.mj_sensorAcc(self.model, d)
+        d.qacc[:] = qacc
         return self.readings()
 
     def check_warnings(self) -> None:

@@ -2,9 +2,10 @@
 
 Every node as its own console script over DDS, on the system clock, the simulator paced at 500 Hz and the
 controllers stepping on its joint states with their 20 ms silence limits. For each motion × f_p mode × seed it runs
-the demo and prints the exit code, the verdict (box held, palm-to-box motion, worst true friction ratio, ε_med /
-ε_max against the true contact force, and ε_med / ε_max from the F/T sensors' readings as the paper computes them,
-low-passed at the controllers' ``ft_cutoff`` as in ``fidelity_bench``), the simulator loop's steps/s, p99 and worst
+the demo and prints the exit code, the verdict (box held, true slip of the pads against the box, palm-to-box motion,
+worst true friction ratio, ε_med / ε_max against the true contact force, and ε_med / ε_max from the F/T sensors'
+readings as the paper computes them, low-passed at the controllers' ``ft_cutoff`` and with the tools' inertia added
+back as in ``fidelity_bench``), the simulator loop's steps/s, p99 and worst
 period error and steps late by more than a period, the share of the simulator's steps whose /clock the recorder
 wrote (a starved recorder falls behind and loses the rest), and the first controller fault; then how many runs held.
 The figures depend on the host's scheduling (see README, "Lockstep and realtime speed"), so run it on a quiet
@@ -55,6 +56,14 @@ def sensor_eps(bag: Path) -> tuple[float, float] | None:
     return (max(abs(q.eps_med) for q in palms), max(abs(q.eps_max) for q in palms)) if palms else None
 
 
+def true_slip(bag: Path) -> tuple[float, float] | None:
+    """(mm, deg) worst true slip of either pad against the box since s = 0, from the recorded ``/sim/<side>/pad_pose``
+    and box pose (``dual-grasp analyze``'s); None where the bag does not have them."""
+    palms = compute_metrics(load_run(bag)).palms.values()
+    slips = [(q.true_slip_mm, q.true_slip_deg) for q in palms if q.true_slip_mm is not None]
+    return (max(mm for mm, _ in slips), max(deg for _, deg in slips)) if slips else None
+
+
 def run(motion: str, mode: str, seed: int, out: Path, reuse: bool = False) -> dict:
     """One demo run (or, with ``reuse``, the one already in ``out``); its figures from metrics.json, the bag and the
     simulator's log."""
@@ -82,6 +91,8 @@ def run(motion: str, mode: str, seed: int, out: Path, reuse: bool = False) -> di
         eps = sensor_eps(out / "run.mcap") if palms else None
         if eps:
             row.update(ft_med=eps[0], ft_max=eps[1])
+        if palms and (slip := true_slip(out / "run.mcap")):
+            row.update(true_mm=slip[0], true_deg=slip[1])
         if palms:
             row.update(slip_mm=max(p["slip_mm"] or 0.0 for p in palms),
                        slip_deg=max(p["slip_deg"] or 0.0 for p in palms), cone=max(p["friction_max"] for p in palms),
@@ -109,7 +120,8 @@ def main() -> None:
     print(f"machine: {platform.node()}, {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
           f"Linux {platform.release()}, Python {platform.python_version()}; load average before "
           f"{os.getloadavg()[0]:.2f}")
-    print(f"{'motion':<6} {'f_p':<8} {'seed':>4} {'rc':>3} {'held':>4}  {'mm':>5} {'deg':>5} {'cone':>5} "
+    print(f"{'motion':<6} {'f_p':<8} {'seed':>4} {'rc':>3} {'held':>4}  {'slip':>5} {'deg':>5}  {'palm':>5} {'deg':>5} "
+          f"{'cone':>5} "
           f"{'eps_med':>7} {'eps_max':>7} {'ft_med':>6} {'ft_max':>6}  {'steps/s':>7} {'p99 ms':>6} {'max ms':>6} "
           f"{'late':>4} {'rec %':>5}  fault")
     rows = []
@@ -119,6 +131,7 @@ def main() -> None:
                 row = run(motion, mode, seed, args.out / f"{motion}_{mode}_{seed}", args.reuse)
                 rows.append(row)
                 print(f"{motion:<6} {mode:<8} {seed:>4} {row['rc']:>3} {'yes' if row['held'] else 'NO':>4}  "
+                      f"{cell(row, 'true_mm', '5.2f')} {cell(row, 'true_deg', '5.2f')}  "
                       f"{cell(row, 'slip_mm', '5.2f')} {cell(row, 'slip_deg', '5.2f')} {cell(row, 'cone', '5.3f')} "
                       f"{cell(row, 'eps_med', '7.2f')} {cell(row, 'eps_max', '7.2f')} {cell(row, 'ft_med', '6.2f')} "
                       f"{cell(row, 'ft_max', '6.2f')}  {cell(row, 'rate', '7.1f')} "

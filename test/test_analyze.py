@@ -82,6 +82,9 @@ def _stamp(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+PAD_CREEP = 1.2e-3  # m, the left pad's slip on the box over the motion (ground-truth bag)
+
+
 def synthesize(plan, file: Path, *, ground_truth: bool) -> dict:
     """Write a bag; returns the raw arrays the test uses for its own figures."""
     s, p = plan.samples, plan.params
@@ -100,6 +103,7 @@ def synthesize(plan, file: Path, *, ground_truth: bool) -> dict:
                    f"/{side}/admittance/state": "dual_grasp_msgs/msg/AdmittanceState"}
         if ground_truth:
             topics[f"/sim/{side}/contact_wrench"] = "geometry_msgs/msg/WrenchStamped"
+            topics[f"/sim/{side}/pad_pose"] = "geometry_msgs/msg/PoseStamped"
     if ground_truth:
         topics["/sim/object_pose"] = "geometry_msgs/msg/PoseStamped"
     for name, typ in topics.items():
@@ -146,6 +150,18 @@ def synthesize(plan, file: Path, *, ground_truth: bool) -> dict:
             o = m.pose.orientation
             o.x, o.y, o.z, o.w = qx[k].tolist()
             w.write("/sim/object_pose", cdr(m), ns)
+        # the pads' contact faces at 100 Hz, as the fake hardware publishes them: 0.1 m off the box centre along
+        # its y, the left one sliding PAD_CREEP along the box's x from t = 0 on, the right one stuck
+        for side, y in (("left", -0.1), ("right", 0.1)):
+            for k in range(0, len(stamps), 5):
+                creep = PAD_CREEP * min(max(t[k], 0.0) / plan.t_e, 1.0) if side == "left" else 0.0
+                pad = R0b[k] @ np.array([creep, y, 0.0]) + r[k]
+                m = PoseStamped()
+                m.header.stamp = _stamp(int(stamps[k]))
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = pad.tolist()
+                o = m.pose.orientation
+                o.x, o.y, o.z, o.w = qx[k].tolist()
+                w.write(f"/sim/{side}/pad_pose", cdr(m), int(stamps[k]))
     w.close()
     return raw
 
@@ -190,6 +206,9 @@ def test_analyze_ground_truth_bag(plan, tmp_path: Path) -> None:
         assert m["palms"][side]["slip_mm"] == pytest.approx(d, rel=1e-3, abs=1e-3)
         assert m["palms"][side]["slip_deg"] == pytest.approx(ang, rel=1e-3, abs=1e-3)
     assert m["palms"]["left"]["slip_deg"] > 0.3 and m["palms"]["right"]["slip_mm"] < 0.05
+    # true slip: the recorded pads against the recorded box
+    assert m["palms"]["left"]["true_slip_mm"] == pytest.approx(PAD_CREEP * 1e3, rel=1e-6)
+    assert m["palms"]["right"]["true_slip_mm"] < 1e-6 and m["palms"]["left"]["true_slip_deg"] < 1e-4
     # friction: forces are scaled plan forces, so the ratio is the plan's |f_T|/(μ|f_N|) (< 1)
     fl = plan.samples.f_left
     ratio_plan = np.max(np.hypot(fl[:, 0], fl[:, 1]) / (plan.params.mu * np.abs(fl[:, 2])))

@@ -46,6 +46,7 @@ from dual_grasp.topics import (
     PLAN_TOPIC,
     contact_wrench_topic,
     joint_states_topic,
+    pad_pose_topic,
     state_topic,
     wrench_topic,
 )
@@ -68,7 +69,7 @@ class RunData:
     ft : side → (t, (n, 6) UR-convention F/T reading [f N, t N m] in the palm frame).
     tool_mass : kg, mass below each F/T sensor, whose inertia the readings carry (the controllers' ``tool_mass``).
     true_slip : side → (t, (n, 2) [mm, deg]) contact-against-box slip since s = 0, where the simulator's
-        ground truth is known (``dual-grasp simulate``); a bag does not carry it.
+        ground truth is known: ``dual-grasp simulate``, or a bag with ``/sim/<side>/pad_pose`` and the box pose.
     states : AdmittanceState records (t, side, state_name, reason, friction_ratio, slip_detected), with
         slip_detected None where the controller's slip flag was not recorded.
     """
@@ -145,7 +146,7 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
     Time zero is the header.stamp of the last recorded plan that is not a re-plan; with ``--plan`` and no
     recorded plan it is the first AdmittanceState in EXECUTING, else the first message of the bag.
     """
-    per_side = (joint_states_topic, wrench_topic, contact_wrench_topic, state_topic)
+    per_side = (joint_states_topic, wrench_topic, contact_wrench_topic, state_topic, pad_pose_topic)
     topics = [PLAN_TOPIC, OBJECT_POSE_TOPIC] + [f(s) for s in SIDES for f in per_side]
     b = read_bag(bag, topics)
     recorded = [(_stamp_ns(m) or log, plan_from_msg(m, Plan.from_dict, SCHEMA))
@@ -178,6 +179,10 @@ def load_run(bag: str | os.PathLike[str], plan: Plan | None = None) -> RunData:
         if recs := b.messages.get(wrench_topic(s)):
             data.ft[s] = (_times(recs, t0_ns),
                           np.array([_xyz(m.wrench.force) + _xyz(m.wrench.torque) for _, m in recs]))
+        if (recs := b.messages.get(pad_pose_topic(s))) and data.object_pose is not None:
+            slip = pad_slip(data.object_pose, _times(recs, t0_ns), np.array([_pose_matrix(m.pose) for _, m in recs]))
+            if slip is not None:
+                data.true_slip[s] = slip
         for t, m in b.messages.get(state_topic(s), []):
             ts = ((_stamp_ns(m) or t) - t0_ns) * 1e-9
             data.states.append((ts, s, str(m.state_name), str(m.reason), float(m.friction_ratio),
@@ -439,6 +444,41 @@ def _grasp_window(data: RunData) -> tuple[float, float, bool]:
 POSE_GAP = 0.01  # s, the widest gap between box-pose samples interpolated for palm-to-box motion (5 periods)
 
 
+def _near_poses(to: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n,) bool: times t inside the box-pose record (times ``to``) and between samples at most POSE_GAP apart.
+
+    Across a gap of the recording (a realtime recorder dropped 200-500 ms) the interpolated chord lags the palms
+    and reads as 7-11 mm of motion.
+    """
+    j = np.clip(np.searchsorted(to, t), 1, len(to) - 1)
+    return (t >= to[0]) & (t <= to[-1]) & (to[j] - to[j - 1] <= POSE_GAP)
+
+
+def _relative(object_pose: tuple[np.ndarray, np.ndarray], t: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) poses T (n, 4, 4) at times t in the box frame, the box pose interpolated at t."""
+    Tb = np.repeat(np.eye(4)[None], len(t), axis=0)
+    Tb[:, :3, :3] = _sample_rotations(object_pose[0], object_pose[1], t)
+    Tb[:, :3, 3] = _sample_linear(object_pose[0], object_pose[1][:, :3, 3], t)
+    return np.linalg.inv(Tb) @ T
+
+
+def pad_slip(object_pose: tuple[np.ndarray, np.ndarray], t: np.ndarray,
+             T_pad: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, (n, 2) [mm, deg]) true slip of a pad against the box since t = 0, from the recorded pad poses T_pad
+    (n, 4, 4) in F_0 at times t (n,) s and the box pose (t, (m, 4, 4)); None with fewer than 2 usable samples.
+
+    The pad's contact face, not the palm: the pad's elastic deflection is not slip (docs/sim.md).
+    """
+    if len(object_pose[0]) < 2:
+        return None
+    keep = (t >= 0.0) & _near_poses(object_pose[0], t)
+    if np.count_nonzero(keep) < 2:
+        return None
+    rel = _relative(object_pose, t[keep], T_pad[keep])
+    d, a = pose_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
+    return t[keep], np.column_stack([d * 1e3, np.degrees(a)])
+
+
 def _palm_slip(data: RunData, side: str) -> tuple[float | None, float | None]:
     """Max palm-to-object translation (mm) and rotation (deg) since t = 0, from FK and the object pose."""
     if data.object_pose is None or side not in data.joints:
@@ -447,17 +487,10 @@ def _palm_slip(data: RunData, side: str) -> tuple[float | None, float | None]:
     if len(to) < 2:
         return None, None
     tp, Tp = palm_poses(data, side)
-    j = np.clip(np.searchsorted(to, tp), 1, len(to) - 1)
-    # the box pose only between recorded samples close together: across a gap of the recording (a realtime
-    # recorder dropped 200-500 ms) the interpolated chord lags the palms and reads as 7-11 mm of motion
-    keep = (tp >= 0.0) & (tp >= to[0]) & (tp <= to[-1]) & (to[j] - to[j - 1] <= POSE_GAP)
+    keep = (tp >= 0.0) & _near_poses(to, tp)
     if np.count_nonzero(keep) < 2:
         return None, None
-    tp, Tp = tp[keep], Tp[keep]
-    Tb = np.repeat(np.eye(4)[None], len(tp), axis=0)
-    Tb[:, :3, :3] = _sample_rotations(data.object_pose[0], data.object_pose[1], tp)
-    Tb[:, :3, 3] = _sample_linear(data.object_pose[0], data.object_pose[1][:, :3, 3], tp)
-    rel = np.linalg.inv(Tb) @ Tp
+    rel = _relative(data.object_pose, tp[keep], Tp[keep])
     d, a = pose_distance(np.repeat(rel[:1], len(rel), axis=0), rel)
     return float(np.max(d) * 1e3), float(np.degrees(np.max(a)))
 

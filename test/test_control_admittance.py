@@ -12,8 +12,10 @@ import yaml
 from dual_grasp.app.closed_loop import hold_plan
 from dual_grasp.control import gains as gains_mod
 from dual_grasp.control.admittance import AdmittanceController, State
+from dual_grasp.control.reference import PlanReference
 from dual_grasp.errors import ConfigError
 from dual_grasp.model.kinematics import Arm
+from dual_grasp.model.palms import tool_inertia
 from dual_grasp.model.scene import SIDES
 from dual_grasp.resources import config_path
 
@@ -227,3 +229,34 @@ def test_palm_away_from_plan_start_aborts(scene, gains, plan):
     q = _q0(plan, "left") + np.array([0.05, 0, 0, 0, 0, 0])
     cmd = c.step(0.0, q, ZERO, ZERO, DT)
     assert cmd.state == State.ABORTED and "from the plan start" in cmd.reason
+
+
+@pytest.mark.parametrize("tool_mass", [0.3, 0.0])
+def test_the_tools_inertia_is_added_back_at_the_planned_palm_accelerations(scene, short_plan, gains, tool_mass):
+    """Both sensors read 30 N of contact less the tool's inertia at the plan's palm accelerations (each palm's own
+    reference): with ``tool_mass`` the controller measures the 30 N; without, it reads the inertia as load."""
+    m = 0.3
+    ctrl = AdmittanceController("left", scene, Arm.from_setup(scene.left),
+                                dataclasses.replace(gains, tool_mass=tool_mass), short_plan, t_start=0.0)
+    refs = {side: PlanReference(short_plan, scene, side) for side in SIDES}
+    smp = short_plan.samples
+    contact = np.array([0.0, 0.0, -30.0, 0.0, 0.0, 0.0])  # 30 N pushing on the box, tool frame
+    errors, inertia = [], []
+    t = 0.0
+    while t < short_plan.t_e:
+        q = np.array([np.interp(t, smp.t - smp.t[0], smp.q_left[:, j]) for j in range(6)])
+        readings = {}
+        for side, ref in refs.items():
+            p = ref.at(t)
+            readings[side] = contact - tool_inertia(p.R, p.a, m)
+            inertia.append(abs(m * p.a @ p.R[:, 2]))
+        cmd = ctrl.step(t, q, readings["left"], readings["right"], DT, stamps=(t,) * 3)
+        assert cmd.state == State.EXECUTING
+        if t > 0.05:  # the low-pass settled on the first readings
+            errors.append(max(abs(cmd.diagnostics.f_n_left - 30.0), abs(cmd.diagnostics.f_n_right - 30.0)))
+        t += DT
+    if tool_mass:
+        assert max(errors) < 0.1 * max(inertia), "the inertia is added back (what remains is the filter's lag)"
+    else:
+        assert max(errors) > 0.8 * max(inertia), "left in, the inertia reads as load"
+    assert max(inertia) > 0.15  # N along the normals: the short plan's palms accelerate up to 0.65 m/s² there

@@ -217,7 +217,7 @@ def test_before_a_plan_lockstep_stands_still_and_the_driver_answers(probe: Probe
     box, q_left, q_right = start_posture(load_scene(), "6d1")
     r = probe.hw.sim.readings()
     assert np.allclose(r.q["left"], q_left) and np.allclose(r.q["right"], q_right)
-    assert np.allclose(probe.hw.sim.object_pose(), box, atol=1e-6)
+    assert np.allclose(probe.hw.sim.object_pose(), box, atol=5e-5)  # the support weld sags 27 µm under the box
 
 
 def test_a_plan_starting_elsewhere_moves_the_arms_there(probe: Probe) -> None:

@@ -245,12 +245,13 @@ class FakeHardwareNode(Node):
         box = np.eye(4)
         box[:3, :3] = rot_xyz(smp.theta[0])
         box[:3, 3] = smp.r[0]
-        # where the scene stands: the arms at rest creep (about 0.8 mm/s of palm under zero velocity commands: a
-        # velocity servo without the robot's position hold), so a realtime stream before the plan leaves them off it
+        # where the scene stands (the box where the support holds it): the arms at rest creep (about 0.8 mm/s of palm
+        # under zero velocity commands: a velocity servo without the robot's position hold), so a realtime stream
+        # before the plan leaves them off it
         now = self.sim.readings()
         off = max(float(np.max(np.abs(now.q["left"] - smp.q_left[0]))),
                   float(np.max(np.abs(now.q["right"] - smp.q_right[0]))))
-        if max(off, float(np.max(np.abs(now.object_pose - box)))) > START_TOLERANCE:
+        if max(off, float(np.max(np.abs(self.sim.support_pose - box)))) > START_TOLERANCE:
             t = self.sim.t
             self.sim = Simulator(self.scene, UR10E_DH, box, smp.q_left[0], smp.q_right[0])
             self.sim.data.time = t  # the clock runs on (the drivers' command paths and sensors count on it)

@@ -27,6 +27,9 @@ from dual_grasp.sim.mjcf import JOINT_NAMES, SimParams, build_mjcf
 LIFT_SPEED = 1e-3
 """rad/s: a joint of either arm faster than this moves the box off its support (:meth:`Simulator.palms_squeeze`)."""
 
+SETTLE_TIME = 0.1
+"""s the scene settles under gravity before t = 0 (:meth:`Simulator._settle`)."""
+
 __all__ = ["MassChange", "Readings", "Simulator", "SimulatorWarning"]
 
 
@@ -101,6 +104,8 @@ class Simulator:
         # N, the squeeze whose friction carries the box's weight, 2·μ·f_N = m_b·g (palms_squeeze)
         self._carry = scene.mass * float(np.linalg.norm(scene.g_vec)) / (2.0 * scene.mu)
         self.params = params or SimParams()
+        self.support_pose = np.array(box_pose, dtype=float)
+        """(4, 4) the box pose the support holds (it sags a few µm there under the box's weight)."""
         self.xml = build_mjcf(scene, dh, np.asarray(box_pose, float), np.asarray(q_left, float),
                               np.asarray(q_right, float), self.params)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
@@ -127,9 +132,25 @@ class Simulator:
         # static payload below each F/T site (palm disc + pad): mass and COM in the site frame
         self._payload = {s: float(m.body_subtreemass[self._ft_body[s]]) for s in SIDES}
         self._f6 = np.zeros(6)
-        mujoco.mj_forward(m, self.data)
+        self._settle()
         self._payload_com = {s: self._subtree_com_in_site(s) for s in SIDES}
         self._ref_rel: dict[str, np.ndarray] | None = None
+
+    def _settle(self) -> None:
+        """Start at rest, as a cell does: the pads begin on unloaded springs, so they (and the box on its weld)
+        settle under gravity for SETTLE_TIME with the arms held; then the arms are put back at their angles, every
+        velocity is zeroed and the clock starts at 0. Without it the first 10 ms read up to 2 N of transient, and a
+        sensor zeroed then kept it as an offset."""
+        m, d = self.model, self.data
+        arms = np.concatenate([self._qadr[s] for s in SIDES])
+        q_arms = d.qpos[arms].copy()
+        d.ctrl[:] = 0.0
+        for _ in range(int(round(SETTLE_TIME / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        d.qpos[arms] = q_arms
+        d.qvel[:] = 0.0
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
 
     # ----------------------------------------------------------------- stepping
     @property

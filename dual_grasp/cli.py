@@ -9,6 +9,7 @@ and preflight's progress goes to stdout as it happens.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -118,9 +119,14 @@ def _analyze(args: argparse.Namespace) -> int:
     from dual_grasp.analysis.run import compute_metrics, load_run
     from dual_grasp.analysis.run_plots import plot_run
     from dual_grasp.analysis.verdict import judge
+    from dual_grasp.model.palms import TOOL_MASS
     from dual_grasp.model.plan import Plan
 
+    tool_mass = TOOL_MASS if args.tool_mass is None else args.tool_mass
+    if not (math.isfinite(tool_mass) and tool_mass >= 0):
+        raise ConfigError("--tool-mass", f"must be a mass >= 0 kg (what hangs below each F/T sensor), got {tool_mass}")
     data = load_run(args.bag, Plan.read_json(args.plan) if args.plan else None)
+    data.tool_mass = tool_mass
     metrics = compute_metrics(data)
     plots = plot_run(data, args.out)
     report = write_report(metrics, str(args.bag), plots, args.out)
@@ -251,6 +257,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", type=FsPath, help="run.mcap written by recorder_node")
     p.add_argument("--plan", type=FsPath, help="plan.json (default: the recorded /dual_grasp/plan)")
     p.add_argument("--out", type=FsPath, required=True, help="directory for report.md, metrics.json and PNGs")
+    p.add_argument("--tool-mass", type=float,
+                   help="kg below each F/T sensor, whose inertia is added back to the readings (default: the shipped "
+                        "palm and pad, as the controllers' tool_mass)")
     p.set_defaults(func=_analyze)
     p = sub.add_parser("replay", help="republish a recorded run with its types, timing and QoS")
     p.add_argument("bag", type=FsPath, help="run.mcap")

@@ -260,6 +260,21 @@ def test_analyze_ft_only_bag_with_plan_file(plan, tmp_path: Path) -> None:
     assert "palm-to-box motion not checked (no object pose recorded)" in m["verdict"]["reasons"]
 
 
+def test_analyze_tool_mass_sets_the_inertia_added_back(plan, tmp_path: Path) -> None:
+    """``--tool-mass 0`` leaves the synthesized tool inertia in the F/T forces; a negative mass is a one-line error."""
+    bag = tmp_path / "ft.mcap"
+    raw = synthesize(plan, bag, ground_truth=False)
+    plan_file = tmp_path / "plan.json"
+    plan.write_json(plan_file)
+    r = _analyze(bag, tmp_path / "out", "--plan", str(plan_file), "--tool-mass", "0")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    e_max, _ = expected_eps(plan, raw, "left")
+    assert abs(m["palms"]["left"]["eps_max"] - e_max) > 0.05, "the tool's inertia is left in the forces"
+    r = _analyze(bag, tmp_path / "bad", "--plan", str(plan_file), "--tool-mass", "-1")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--tool-mass" in r.stderr
+
+
 def test_analyze_bad_input_one_line_exit_2(tmp_path: Path) -> None:
     r = _analyze(tmp_path / "missing.mcap", tmp_path / "out")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "missing.mcap" in r.stderr

@@ -56,14 +56,6 @@ def sensor_eps(bag: Path) -> tuple[float, float] | None:
     return (max(abs(q.eps_med) for q in palms), max(abs(q.eps_max) for q in palms)) if palms else None
 
 
-def true_slip(bag: Path) -> tuple[float, float] | None:
-    """(mm, deg) worst true slip of either pad against the box since s = 0, from the recorded ``/sim/<side>/pad_pose``
-    and box pose (``dual-grasp analyze``'s); None where the bag does not have them."""
-    palms = compute_metrics(load_run(bag)).palms.values()
-    slips = [(q.true_slip_mm, q.true_slip_deg) for q in palms if q.true_slip_mm is not None]
-    return (max(mm for mm, _ in slips), max(deg for _, deg in slips)) if slips else None
-
-
 def run(motion: str, mode: str, seed: int, out: Path, reuse: bool = False) -> dict:
     """One demo run (or, with ``reuse``, the one already in ``out``); its figures from metrics.json, the bag and the
     simulator's log."""
@@ -91,8 +83,8 @@ def run(motion: str, mode: str, seed: int, out: Path, reuse: bool = False) -> di
         eps = sensor_eps(out / "run.mcap") if palms else None
         if eps:
             row.update(ft_med=eps[0], ft_max=eps[1])
-        if palms and (slip := true_slip(out / "run.mcap")):
-            row.update(true_mm=slip[0], true_deg=slip[1])
+        if true := [p for p in palms if p["true_slip_mm"] is not None]:  # from the recorded pad poses
+            row.update(true_mm=max(p["true_slip_mm"] for p in true), true_deg=max(p["true_slip_deg"] for p in true))
         if palms:
             row.update(slip_mm=max(p["slip_mm"] or 0.0 for p in palms),
                        slip_deg=max(p["slip_deg"] or 0.0 for p in palms), cone=max(p["friction_max"] for p in palms),

@@ -270,6 +270,13 @@ def _savgol_window(n: int, dt: float, span: float = 0.04) -> int:
     return min(w, n - 1 if n % 2 == 0 else n)
 
 
+def _uniform_grid(t: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """(grid (m,) s, its period s, the Savitzky-Golay window): times t resampled at their median period."""
+    dt = float(np.median(np.diff(t)))
+    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    return tu, dt, _savgol_window(len(tu), dt)
+
+
 def palm_accelerations(t: np.ndarray, p: np.ndarray) -> np.ndarray:
     """(n, 3) m/s² accelerations of measured positions p (n, 3) m at times t (n,) s.
 
@@ -278,9 +285,7 @@ def palm_accelerations(t: np.ndarray, p: np.ndarray) -> np.ndarray:
     """
     if len(t) < 5:
         return np.zeros_like(p)
-    dt = float(np.median(np.diff(t)))
-    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
-    w = _savgol_window(len(tu), dt)
+    tu, dt, w = _uniform_grid(t)
     if w < 5:
         return np.zeros_like(p)
     a = savgol_filter(_sample_linear(t, p, tu), w, 3, deriv=2, delta=dt, axis=0)
@@ -288,19 +293,15 @@ def palm_accelerations(t: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- metrics
-
-
 def object_kinematics(t: np.ndarray, T: np.ndarray) -> dict[str, np.ndarray]:
     """|ṙ|, |r̈|, |ω|, |ω̇| (n,) of measured poses by Savitzky-Golay differentiation (cubic, 40 ms window).
 
     Poses are resampled to a uniform grid at the median period first; ω comes from the quaternion
     rate, ω = 2·vec(q̇ ⊗ q*) in F_0 (eq 22's ω), ω̇ from differentiating ω the same way.
     """
-    dt = float(np.median(np.diff(t)))
-    tu = np.arange(t[0], t[-1] + 0.5 * dt, dt)
+    tu, dt, w = _uniform_grid(t)
     r = _sample_linear(t, T[:, :3, 3], tu)
     q = continuous_quats(Rotation.from_matrix(_sample_rotations(t, T, tu)).as_quat())  # x y z w
-    w = _savgol_window(len(tu), dt)
     rd = savgol_filter(r, w, 3, deriv=1, delta=dt, axis=0)
     rdd = savgol_filter(r, w, 3, deriv=2, delta=dt, axis=0)
     qd = savgol_filter(q, w, 3, deriv=1, delta=dt, axis=0)

@@ -222,7 +222,6 @@ def run_closed_loop(
     ft_raw = np.zeros((steps, 2, 3))  # F/T force readings, palm frame
     palm_R = np.zeros((steps, 2, 3, 3))
     palm_p = np.zeros((steps, 2, 3))
-    normal = np.zeros((steps, 3))
     transitions: list[tuple[int, int, int, str]] = []
     notes: list[str] = []
     plan_fn = {id(p): np.stack([p.samples.f_left[:, 2], -p.samples.f_right[:, 2]], axis=1)
@@ -353,7 +352,6 @@ def run_closed_loop(
         tau = min(max(readings.t - t_start - t0, 0.0), run_plan.t_e)
         i = min(int(round(tau / run_plan.dt)), len(run_plan.samples) - 1)
         f_n_plan[k] = np.abs(plan_fn[id(run_plan)][i])
-        normal[k] = R_0l[:, 2]
         for j, side in enumerate(SIDES):
             P = sim.palm_pose(side)
             palm_R[k, j], palm_p[k, j] = P[:3, :3], P[:3, 3]
@@ -372,6 +370,7 @@ def run_closed_loop(
                 slip[k, j] = (sl[0] * 1e3, math.degrees(sl[1]))
                 d, ang = pose_distance(palm_ref[side], np.linalg.inv(T_b) @ P)
                 palm[k, j] = (d * 1e3, math.degrees(ang))
+    normal = np.einsum("kij,j->ki", obj_rot, scene.R_bl[:, 2])  # n_l = z_l in F_0 at each step
     for j, side in enumerate(SIDES):
         reading = ft_raw[:, j] + tool_inertia(palm_R[:, j], palm_accelerations(t, palm_p[:, j]), gains.tool_mass)[:, :3]
         f0 = -np.einsum("kij,kj->ki", palm_R[:, j], reading)
